@@ -109,6 +109,9 @@ class Scenario:
         settling_threshold: position error under which a run counts as settled, m.
         plant, robot, terrain, reference, initial, controller, sensors: the components.
         source: where the scenario came from (a path or ``"bundled:NAME"``); not a TOML key.
+        true_robot: the robot the plant simulates when it differs from ``robot``, the one the
+            controllers nominally know (an ensemble member's perturbed mass and inertia); None
+            means the same robot. Not a TOML key.
     """
 
     name: str = "unnamed"
@@ -126,6 +129,12 @@ class Scenario:
     controller: ControllerConfig = field(default_factory=ControllerConfig)
     sensors: SensorParams = field(default_factory=SensorParams)
     source: str = "<memory>"
+    true_robot: RobotParams | None = None
+
+    @property
+    def plant_robot(self) -> RobotParams:
+        """The robot the plant simulates: ``true_robot`` if set, else ``robot``."""
+        return self.true_robot if self.true_robot is not None else self.robot
 
     @property
     def controller_params(self) -> Any:

@@ -93,10 +93,12 @@ def build_plant(scenario: Scenario) -> Plant:
     if p.kind == "ideal":
         from .plants.ideal import IdealPlant
 
-        return IdealPlant(scenario.robot, p.ideal, p.physics_dt, scenario.initial)
+        return IdealPlant(scenario.plant_robot, p.ideal, p.physics_dt, scenario.initial)
     from .plants.mujoco import MujocoPlant
 
-    return MujocoPlant(scenario.robot, scenario.terrain, p.mujoco, p.physics_dt, scenario.initial)
+    return MujocoPlant(
+        scenario.plant_robot, scenario.terrain, p.mujoco, p.physics_dt, scenario.initial
+    )
 
 
 def simulate(

@@ -14,6 +14,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Protocol
 
+import numpy as np
+
 from .errors import require
 
 
@@ -206,3 +208,126 @@ INTERNAL_CHANNELS: tuple[str, ...] = (
     "I_hat",
 )
 """Controller internals recorded in every trace (NaN for a controller that has none)."""
+
+
+# --------------------------------------------------------------------------- batches
+#
+# The batched loop runs B members (robots) together: every field below but ``t`` is a float64
+# array of shape (B,), member i in row i, with the meaning and unit of the scalar class of the
+# same name. A member's numbers must not depend on the batch it runs in (see the README).
+
+
+@dataclass(frozen=True, slots=True)
+class BatchMeasurement:
+    """:class:`Measurement` of B members at one time ``t`` (s); each other field is (B,)."""
+
+    t: float
+    x: np.ndarray
+    y: np.ndarray
+    theta: np.ndarray
+    xdot: np.ndarray
+    ydot: np.ndarray
+    yaw_rate: np.ndarray
+    phi_L: np.ndarray
+    phi_R: np.ndarray
+    psi_L: np.ndarray
+    psi_R: np.ndarray
+
+
+@dataclass(frozen=True, slots=True)
+class BatchTruth:
+    """:class:`Truth` of B members; each field (B,), ``contact_*`` as 1.0 / 0.0."""
+
+    x: np.ndarray
+    y: np.ndarray
+    theta: np.ndarray
+    v: np.ndarray
+    omega: np.ndarray
+    skid_u: np.ndarray
+    slip_L: np.ndarray
+    slip_R: np.ndarray
+    mu_L: np.ndarray
+    mu_R: np.ndarray
+    normal_L: np.ndarray
+    normal_R: np.ndarray
+    contact_L: np.ndarray
+    contact_R: np.ndarray
+    Fx_L: np.ndarray
+    Fx_R: np.ndarray
+    Fy_L: np.ndarray
+    Fy_R: np.ndarray
+    slip_angle_L: np.ndarray
+    slip_angle_R: np.ndarray
+
+
+@dataclass(frozen=True, slots=True)
+class BatchRef:
+    """:class:`RefSample` of B members at one time ``t`` (s); each other field is (B,)."""
+
+    t: float
+    x_r: np.ndarray
+    y_r: np.ndarray
+    theta_r: np.ndarray
+    v_r: np.ndarray
+    omega_r: np.ndarray
+    dv_r: np.ndarray
+    domega_r: np.ndarray
+
+
+class BatchPlant(Protocol):
+    """B simulated robots of one model structure (same kind, physics and control step).
+
+    Members may differ in robot mass and inertia, initial pose, friction field and tyre
+    parameters. A member that stopped (diverged, or its run ended) is left out of ``advance``
+    by ``active`` and its state stays as it was.
+    """
+
+    @property
+    def size(self) -> int:
+        """B, the number of members."""
+        ...
+
+    @property
+    def physics_steps(self) -> np.ndarray:
+        """Physics steps each member has taken so far, (B,) int64."""
+        ...
+
+    def apply(self, tau_L: np.ndarray, tau_R: np.ndarray) -> None:
+        """Command wheel torques, (B,) N m each, for the next ``advance``; saturates."""
+        ...
+
+    def advance(self, dt: float, active: np.ndarray) -> None:
+        """Integrate one control period ``dt`` (s) for the members where ``active`` (B,) is true."""
+        ...
+
+    def measure(self) -> BatchMeasurement:
+        """Ideal sensor readings of every member now."""
+        ...
+
+    def truth(self) -> BatchTruth:
+        """Ground truth of every member now."""
+        ...
+
+    def problems(self) -> dict[int, str]:
+        """Members that must stop now (non-finite state, solver warning), with the reason."""
+        ...
+
+
+class BatchController(Protocol):
+    """A tracking controller for B members at once, called once per control period.
+
+    Built by its registered factory from one parameter object and one nominal robot per member
+    (gains may differ between members). ``internals`` maps names of :data:`INTERNAL_CHANNELS`
+    to (B,) arrays after the last ``step``.
+    """
+
+    name: str
+    internals: dict[str, np.ndarray]
+
+    def reset(self, meas: BatchMeasurement, ref: BatchRef) -> None:
+        """Set every member's state for a run starting at ``meas.t``."""
+        ...
+
+    def step(self, meas: BatchMeasurement, ref: BatchRef) -> tuple[np.ndarray, np.ndarray]:
+        """Return ``(tau_L, tau_R)``, (B,) N m each, saturated at each member's limit."""
+        ...
