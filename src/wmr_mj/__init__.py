@@ -7,14 +7,46 @@ Public API::
     run = wmr_mj.simulate(scenario, controller="paper")
     run.trace["x"], run.metrics["rms_position_error_m"]
     wmr_mj.write_recording("wet.rrd", [run])
+
+The names are imported on first use (PEP 562), so ``import wmr_mj`` and the ``wmr-mj``
+command start without loading numpy and MuJoCo: a Ctrl-C during start-up then meets the
+command's own handler, not a traceback from inside an import.
 """
 
-from .control.registry import controllers
+from __future__ import annotations
+
+import importlib
+import importlib.util
+from typing import TYPE_CHECKING, Any
+
 from .errors import InputError, ParamError, WmrError
-from .scenario import Scenario, load_scenario
-from .sim import CHANNELS, Run, simulate
+
+if TYPE_CHECKING:
+    from .control.registry import controllers
+    from .scenario import Scenario, load_scenario
+    from .sim import CHANNELS, Run, simulate
 
 __version__ = "0.1.0"
+
+_LAZY = {
+    "CHANNELS": "sim",
+    "Run": "sim",
+    "simulate": "sim",
+    "Scenario": "scenario",
+    "load_scenario": "scenario",
+    "controllers": "control.registry",
+}
+"""Public name -> the module (under this package) that defines it."""
+
+
+def __getattr__(name: str) -> Any:
+    if name in _LAZY:
+        value = getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
+        globals()[name] = value
+        return value
+    if importlib.util.find_spec(f"{__name__}.{name}") is not None:  # a submodule: wmr_mj.sim
+        return importlib.import_module(f".{name}", __name__)
+    raise AttributeError(f"module 'wmr_mj' has no attribute {name!r}")
 
 
 def write_recording(path: str, runs: list[Run]) -> None:

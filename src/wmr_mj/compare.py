@@ -249,11 +249,9 @@ def metrics_of(runs: Mapping[str, Mapping[str, Any]]) -> dict[str, dict[str, dic
 def cmd_compare(args: argparse.Namespace) -> int:
     """``wmr-mj compare``: the table, the JSON, recordings, and the gate of a suite."""
     from .atomic import write_text
-    from .cli import EXIT_FAILED, EXIT_OK, _check_output, _overrides, to_json
+    from .cli.common import EXIT_FAILED, EXIT_OK, check_outputs, set_overrides, to_json
+    from .scenario import load_scenario, resolve
 
-    report = _check_output(args.report, "--report")
-    json_path = _check_output(args.json, "--json")
-    rrd = _check_output(args.rrd, "--rrd")
     if args.suites_file and not args.suite:
         raise InputError("--suites-file: goes with --suite NAME")
     suites_path = Path(args.suites_file) if args.suites_file else None
@@ -278,7 +276,20 @@ def cmd_compare(args: argparse.Namespace) -> int:
             raise InputError(
                 f"--controllers: suite {suite.name} needs {', '.join(sorted(missing))}"
             )
-    runs = run_all(scenarios, controllers, _overrides(args.set), args.workers)
+    overrides = set_overrides(args.set)
+    names = [load_scenario(ref, overrides).name for ref in scenarios]
+    rrds: list[tuple[str, Any]] = [("--rrd", args.rrd)]
+    if args.rrd is not None and len(scenarios) > 1:  # one recording per scenario, see below
+        rrd0 = Path(args.rrd)
+        rrds = [
+            ("--rrd", rrd0.with_name(f"{rrd0.stem}_{n}{rrd0.suffix}")) for n in dict.fromkeys(names)
+        ]
+    inputs = [resolve(ref)[0] for ref in scenarios] + [suites_path or suites_file()]
+    report, json_path, *_ = check_outputs(
+        [("--report", args.report), ("--json", args.json), *rrds], inputs
+    )
+    rrd = Path(args.rrd) if args.rrd is not None else None
+    runs = run_all(scenarios, controllers, overrides, args.workers)
     results = metrics_of(runs)
     table = markdown_table(results)
     # Expectations name a scenario as the suite lists it (a bundled name or a path).
@@ -306,7 +317,10 @@ def cmd_compare(args: argparse.Namespace) -> int:
             print(f"FAIL {f}", file=sys.stderr)
         n = len(suite.expectations)
         print(f"suite {suite.name}: {n - len(failures)} of {n} expectations met", file=sys.stderr)
-    return EXIT_FAILED if failures else EXIT_OK
+    # Without a suite a divergence fails the command; a suite's expectations say which
+    # divergences are expected (kanayama_pi on wet_patch in the ci suite).
+    diverged = any(r.metrics["diverged"] for per in runs.values() for r in per.values())
+    return EXIT_FAILED if failures or (diverged and suite is None) else EXIT_OK
 
 
 def add_compare_parser(sub: Any) -> None:

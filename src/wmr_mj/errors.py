@@ -1,21 +1,36 @@
-"""The project's exceptions: one base class, and the bad-input error the CLI turns into exit 2."""
+"""The project's exceptions: one base class; every error raised on purpose derives from it.
+
+Each is picklable with its attributes, so an error raised in a worker process reaches the
+parent intact (``concurrent.futures`` pickles exceptions).
+"""
 
 from __future__ import annotations
 
+from typing import Any
+
 
 class WmrError(Exception):
-    """Base class of every error this package raises on purpose."""
+    """Base class of every error this package raises on purpose.
+
+    The CLI prints its message as one line and exits with :attr:`exit_code`.
+    """
+
+    exit_code = 2
 
 
 class InputError(WmrError):
-    """Bad user input: a scenario file, a ``--set`` override, a name.
+    """Bad user input: a scenario file, a ``--set`` override, a name, an output path.
 
-    The message is one line naming the file, the key and what was expected; the CLI prints
-    it and exits with code 2.
+    The message is one line naming the file or argument, the key and what was expected; the
+    CLI prints it and exits with code 2.
     """
 
 
-class ParamError(ValueError):
+class OutputError(WmrError):
+    """An output that cannot be written (a full disk, a read-only folder); exit code 2."""
+
+
+class ParamError(WmrError, ValueError):
     """A parameter value outside its valid range, raised by a parameter dataclass.
 
     The scenario loader catches it and prefixes the file and the table the key lives in.
@@ -31,6 +46,10 @@ class ParamError(ValueError):
         self.expected = expected
         self.got = got
         super().__init__(f"{key}: expected {expected}, got {got!r}")
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        # The default rebuilds from self.args (the one message), which this __init__ refuses.
+        return (type(self), (self.key, self.expected, self.got))
 
 
 def require(ok: bool, key: str, expected: str, got: object) -> None:

@@ -1,0 +1,252 @@
+"""What every subcommand shares: exit codes, the error wrapper, ``--set``, JSON, progress.
+
+Exit codes: 0 success; 1 a run diverged or a gate failed; 2 bad input (one line naming the
+file or argument, the key and what was expected) or an output that cannot be written;
+3 an internal error (a bug: one line saying so and where its traceback went); 130
+interrupted (SIGINT); 143 terminated (SIGTERM). On a signal, temporary files are removed.
+The output-path checks every subcommand calls before it runs are in :mod:`.outputs`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import errno
+import json
+import math
+import os
+import signal
+import sys
+import tempfile
+import threading
+import traceback
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from typing import Any, NoReturn, TextIO
+
+from ..errors import InputError, WmrError
+from .outputs import check_folder, check_outputs
+
+EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_BUG = 0, 1, 2, 3
+EXIT_INTERRUPTED, EXIT_TERMINATED = 130, 143
+TRACEBACK_ENV = "WMR_MJ_TRACEBACK"
+"""Set to 1 to print an internal error's traceback on stderr instead of into a file."""
+
+__all__ = [
+    "EXIT_BAD_INPUT",
+    "EXIT_BUG",
+    "EXIT_FAILED",
+    "EXIT_INTERRUPTED",
+    "EXIT_OK",
+    "EXIT_TERMINATED",
+    "Parser",
+    "Terminated",
+    "check_folder",
+    "check_outputs",
+    "fmt",
+    "progress",
+    "run_guarded",
+    "set_overrides",
+    "to_json",
+]
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse that reports a usage error as one line and exit code 2."""
+
+    def error(self, message: str) -> NoReturn:
+        """Raise the usage error as :class:`InputError`."""
+        raise InputError(f"{self.prog}: {message} (see --help)")
+
+
+def _json_value(value: Any) -> Any:
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, Mapping):
+        return {k: _json_value(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_json_value(v) for v in value]
+    return value
+
+
+def to_json(data: Any) -> str:
+    """Strict JSON text (non-finite floats become ``null``), indented, with a final newline."""
+    return json.dumps(_json_value(data), indent=2, allow_nan=False) + "\n"
+
+
+def fmt(value: Any) -> str:
+    """A metric for a summary table: yes/no, 4 significant digits, ``-`` for NaN."""
+    if isinstance(value, bool):
+        return "yes" if value else "no"
+    if isinstance(value, float):
+        if not math.isfinite(value):
+            return "-"
+        return f"{value:.4g}"
+    return str(value)
+
+
+def set_overrides(items: Sequence[str] | None) -> dict[str, Any]:
+    """The ``--set KEY=VALUE`` items as a dotted-key mapping (later items win)."""
+    from ..scenario import parse_set
+
+    out: dict[str, Any] = {}
+    for item in items or ():
+        key, value = parse_set(item)
+        out[key] = value
+    return out
+
+
+@contextlib.contextmanager
+def progress(label: str) -> Iterator[Callable[[float], None]]:
+    """A progress callback (fraction done, 0..1) drawing a tqdm bar on stderr.
+
+    On a terminal the bar appears after 2 s; elsewhere (CI logs, files) only work that
+    lasts over a minute shows it, refreshed once a minute, so short runs log nothing.
+    """
+    from tqdm import tqdm
+
+    tty = sys.stderr.isatty()
+    wait = 2.0 if tty else 60.0
+    bar = tqdm(
+        total=1000,
+        desc=label,
+        file=sys.stderr,
+        delay=wait,
+        mininterval=0.5 if tty else 60.0,
+        leave=not tty,
+        bar_format="{desc}: {percentage:3.0f}%|{bar}| {elapsed}<{remaining}",
+    )
+    done = 0
+
+    def report(fraction: float) -> None:
+        nonlocal done
+        target = min(1000, max(0, round(1000 * fraction)))
+        if target > done:
+            bar.update(target - done)
+            done = target
+
+    try:
+        yield report
+    finally:
+        bar.close()
+
+
+class Terminated(BaseException):
+    """Raised in the main thread when SIGTERM arrives, so cleanups run as on Ctrl-C."""
+
+
+def _on_sigterm(signum: int, frame: Any) -> None:
+    raise Terminated
+
+
+class _Stdout:
+    """stdout that swallows write errors (a closed pipe, a full disk) and remembers the first.
+
+    The command then finishes its other outputs; the wrapper reports the error at the end.
+    """
+
+    def __init__(self, stream: TextIO) -> None:
+        self.stream = stream
+        self.error: OSError | None = None
+
+    def write(self, text: str) -> int:
+        if self.error is None:
+            try:
+                self.stream.write(text)
+            except OSError as exc:
+                self.error = exc
+        return len(text)
+
+    def flush(self) -> None:
+        if self.error is None:
+            try:
+                self.stream.flush()
+            except OSError as exc:
+                self.error = exc
+
+    def isatty(self) -> bool:
+        return self.stream.isatty()
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self.stream, name)
+
+
+def _silence_stdout(stream: TextIO) -> None:
+    # The interpreter flushes stdout once more at exit and would print the same error.
+    if stream is sys.__stdout__:
+        with contextlib.suppress(OSError, ValueError):
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, stream.fileno())
+            os.close(devnull)
+
+
+def _report_bug(exc: BaseException) -> None:
+    """One line on stderr saying it is a bug, and where the traceback is."""
+    text = "".join(traceback.format_exception(exc))
+    head = f"{type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}".rstrip(": ")
+    if os.environ.get(TRACEBACK_ENV) == "1":
+        sys.stderr.write(text)
+        where = "traceback above"
+    else:
+        try:
+            fd, name = tempfile.mkstemp(prefix="wmr-mj-traceback-", suffix=".txt")
+            with os.fdopen(fd, "w", encoding="utf-8") as f:
+                f.write(text)
+            where = f"traceback in {name}; {TRACEBACK_ENV}=1 prints it"
+        except OSError:
+            where = f"{TRACEBACK_ENV}=1 prints the traceback"
+    print(f"wmr-mj: internal error (a bug, please report it): {head} ({where})", file=sys.stderr)
+
+
+def run_guarded(body: Callable[[], int]) -> int:
+    """Run ``body`` (a parsed command) and map what it raises onto the exit codes.
+
+    SIGTERM is turned into :class:`Terminated` while ``body`` runs; on either signal every
+    temporary output file is removed before returning 130 or 143. stdout errors do not stop
+    the command: a closed pipe is silent, any other write error (``/dev/full``) is one line
+    and exit 2.
+    """
+    from ..atomic import remove_temporaries
+
+    main_thread = threading.current_thread() is threading.main_thread()
+    old_term = signal.signal(signal.SIGTERM, _on_sigterm) if main_thread else None
+    stream = sys.stdout
+    guard = _Stdout(stream)
+    sys.stdout = guard  # type: ignore[assignment]
+    try:
+        try:
+            code = body()
+            guard.flush()
+        finally:
+            sys.stdout = stream
+    except WmrError as exc:
+        print(f"wmr-mj: error: {exc}", file=sys.stderr)
+        code = exc.exit_code
+    except KeyboardInterrupt:
+        code = EXIT_INTERRUPTED
+    except Terminated:
+        code = EXIT_TERMINATED
+    except SystemExit as exc:  # argparse's --help
+        code = exc.code if isinstance(exc.code, int) else EXIT_BAD_INPUT
+    except Exception as exc:
+        _report_bug(exc)
+        code = EXIT_BUG
+    finally:
+        if main_thread:
+            # A second signal during the cleanup must not cut it short.
+            old_int = signal.signal(signal.SIGINT, signal.SIG_IGN)
+            signal.signal(signal.SIGTERM, signal.SIG_IGN)
+            remove_temporaries()
+            signal.signal(signal.SIGINT, old_int)
+            signal.signal(signal.SIGTERM, old_term)
+        else:
+            remove_temporaries()
+    if code in (EXIT_INTERRUPTED, EXIT_TERMINATED):
+        word = "interrupted" if code == EXIT_INTERRUPTED else "terminated"
+        print(f"wmr-mj: {word}", file=sys.stderr)
+    if guard.error is not None:
+        _silence_stdout(stream)
+        if guard.error.errno != errno.EPIPE and code == EXIT_OK:
+            why = guard.error.strerror
+            print(f"wmr-mj: error: cannot write to stdout ({why})", file=sys.stderr)
+            code = EXIT_BAD_INPUT
+    return code

@@ -1,0 +1,43 @@
+"""The ``wmr-mj`` command: ``run``, ``compare``, ``paper``, ``list``.
+
+Exit codes (see :mod:`wmr_mj.cli.common`): 0 success; 1 a run diverged or a gate failed; 2 bad
+input; 3 an internal error (a bug); 130 interrupted; 143 terminated.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+
+from .common import Parser, run_guarded
+from .listing import add_list_parser
+from .paper import add_paper_parser
+from .run import add_run_parser
+
+
+def make_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``wmr-mj``."""
+    parser = Parser(prog="wmr-mj", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=Parser)
+    add_run_parser(sub)
+    add_paper_parser(sub)
+    add_list_parser(sub)
+    from ..compare import add_compare_parser
+
+    add_compare_parser(sub)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of ``wmr-mj``; returns the exit code."""
+
+    def body() -> int:
+        args = make_parser().parse_args(argv)
+        return int(args.func(args))
+
+    return run_guarded(body)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

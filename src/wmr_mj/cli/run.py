@@ -1,0 +1,106 @@
+"""``wmr-mj run``: one scenario, one controller; a recording and a metrics file."""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+from .common import (
+    EXIT_FAILED,
+    EXIT_OK,
+    check_folder,
+    check_outputs,
+    fmt,
+    progress,
+    set_overrides,
+    to_json,
+)
+
+SUMMARY = (
+    ("rms_position_error_m", "rms pos err [m]"),
+    ("max_position_error_m", "max pos err [m]"),
+    ("final_position_error_m", "final pos err [m]"),
+    ("rms_heading_error_rad", "rms heading err [rad]"),
+    ("settling_time_s", "settling [s]"),
+    ("effort_Nm2s", "effort [N^2 m^2 s]"),
+    ("saturation_fraction", "saturated"),
+    ("slip_estimate_rms_error", "slip est rms err"),
+    ("diverged", "diverged"),
+    ("sim_time_s", "sim time [s]"),
+    ("wall_time_s", "wall time [s]"),
+)
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    """``wmr-mj run``: one scenario, one controller; a recording and a metrics file."""
+    from ..control import registry
+    from ..scenario import load_scenario, resolve
+
+    scenario = load_scenario(args.scenario, set_overrides(args.set))
+    name = scenario.controller.kind if args.controller is None else args.controller
+    registry.get(name)
+    stem = f"{scenario.name}_{name}"
+    rrd_label = "--rrd" if args.rrd is not None else "--rrd (default under --out)"
+    metrics_label = "--metrics" if args.metrics is not None else "--metrics (default under --out)"
+    rrd: Any = args.rrd
+    metrics: Any = args.metrics
+    if (rrd is None and not args.no_rrd) or metrics is None:
+        out = check_folder("--out", args.out)
+        if rrd is None and not args.no_rrd:
+            rrd = out / f"{stem}.rrd"
+        if metrics is None:
+            metrics = out / f"{stem}.metrics.json"
+    inputs = [resolve(args.scenario)[0]]  # a bundled file too: never write over the package
+    rrd_path, metrics_path = check_outputs([(rrd_label, rrd), (metrics_label, metrics)], inputs)
+    assert metrics_path is not None
+    from ..sim import simulate
+
+    with progress(f"{scenario.name}/{name}") as report:
+        run = simulate(scenario, name, progress=report)
+    if rrd_path is not None:
+        from ..recording import write_recording
+
+        write_recording(rrd_path, [run])
+    from ..atomic import write_text
+
+    write_text(
+        metrics_path,
+        to_json(
+            {
+                "scenario": scenario.name,
+                "source": scenario.source,
+                "controller": name,
+                "diverged_reason": run.diverged_reason,
+                "metrics": run.metrics,
+            }
+        ),
+    )
+    width = max(len(label) for _, label in SUMMARY)
+    print(f"{scenario.name} / {name}")
+    for key, label in SUMMARY:
+        print(f"  {label:<{width}}  {fmt(run.metrics[key])}")
+    if run.diverged_reason:
+        print(f"  diverged: {run.diverged_reason}")
+    print(f"  metrics: {metrics_path}")
+    if rrd_path is not None:
+        print(f"  recording: {rrd_path}  (open with: rerun {rrd_path})")
+    return EXIT_FAILED if run.diverged_reason else EXIT_OK
+
+
+def add_run_parser(sub: Any) -> None:
+    """Add the ``run`` subcommand to the CLI's subparsers."""
+    run = sub.add_parser("run", help="run one scenario with one controller")
+    run.add_argument("scenario", help="a scenario .toml path or a bundled scenario's name")
+    run.add_argument("--controller", help="controller name (default: the scenario's)")
+    run.add_argument(
+        "--set",
+        action="append",
+        metavar="KEY=VALUE",
+        help="override a scenario key, value in TOML syntax (repeatable)",
+    )
+    where = run.add_mutually_exclusive_group()
+    where.add_argument("--rrd", help="recording path (default: OUT/SCENARIO_CONTROLLER.rrd)")
+    where.add_argument("--no-rrd", action="store_true", help="write no recording")
+    run.add_argument("--metrics", help="metrics JSON path (default: OUT/..metrics.json)")
+    run.add_argument("--out", default="out", help="folder of default outputs (default: out)")
+    run.set_defaults(func=cmd_run)

@@ -1,0 +1,178 @@
+"""Exit codes that mean one thing: 0, 1 diverged/gate, 2 bad input, 3 bug, 130 SIGINT, 143 SIGTERM.
+
+The signal tests run the real ``wmr-mj`` command in a subprocess and signal it at several
+moments, from start-up (imports of numpy and MuJoCo) to the middle of the run.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from wmr_mj.atomic import atomic_path
+from wmr_mj.cli import main
+from wmr_mj.cli.common import EXIT_BUG, run_guarded
+
+WMR_MJ = shutil.which("wmr-mj") or str(Path(sys.executable).with_name("wmr-mj"))
+
+
+def _boom(args):
+    raise RuntimeError("deliberate failure\nsecond line")
+
+
+def test_internal_error_is_exit_3_one_line_with_the_traceback_in_a_file(
+    monkeypatch, tmp_path, capsys
+):
+    import tempfile
+
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
+    monkeypatch.delenv("WMR_MJ_TRACEBACK", raising=False)
+    monkeypatch.setattr("wmr_mj.cli.listing.cmd_list", _boom)
+    assert main(["list"]) == EXIT_BUG == 3
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1, err
+    assert "internal error (a bug" in err and "RuntimeError: deliberate failure" in err
+    (saved,) = tmp_path.glob("wmr-mj-traceback-*.txt")
+    assert str(saved) in err and "WMR_MJ_TRACEBACK=1" in err
+    text = saved.read_text()
+    assert "Traceback" in text and "_boom" in text
+
+
+def test_internal_error_traceback_on_stderr_on_request(monkeypatch, capsys):
+    monkeypatch.setenv("WMR_MJ_TRACEBACK", "1")
+    monkeypatch.setattr("wmr_mj.cli.listing.cmd_list", _boom)
+    assert main(["list"]) == 3
+    err = capsys.readouterr().err
+    assert "Traceback" in err and "_boom" in err
+    assert err.strip().splitlines()[-1].startswith("wmr-mj: internal error (a bug")
+
+
+def test_a_late_parameter_error_is_bad_input_not_a_bug(capsys):
+    from wmr_mj.errors import ParamError
+
+    def late():
+        raise ParamError("contact_timeconst", "a number >= 2 physics steps", 0.001)
+
+    assert run_guarded(late) == 2
+    assert "contact_timeconst: expected" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(("sig", "code"), [(signal.SIGTERM, 143), (signal.SIGINT, 130)])
+def test_a_signal_during_a_write_removes_the_temporary_file(sig, code, tmp_path, capsys):
+    target = tmp_path / "out.json"
+    target.write_text("older")
+
+    def body():
+        with atomic_path(target) as tmp:
+            tmp.write_text("half")
+            os.kill(os.getpid(), sig)
+            time.sleep(5)  # the handler raises before this ends
+        return 0
+
+    assert run_guarded(body) == code
+    assert os.listdir(tmp_path) == ["out.json"]
+    assert target.read_text() == "older"
+    err = capsys.readouterr().err
+    assert err.strip() == ("wmr-mj: terminated" if code == 143 else "wmr-mj: interrupted")
+
+
+def test_handlers_restored_after_main():
+    before = signal.getsignal(signal.SIGTERM), signal.getsignal(signal.SIGINT)
+    main(["list"])
+    assert (signal.getsignal(signal.SIGTERM), signal.getsignal(signal.SIGINT)) == before
+
+
+def test_importing_the_command_loads_no_heavy_module():
+    # A Ctrl-C during start-up must land inside the command's handler: the package's
+    # import, before main() runs, must not load numpy, MuJoCo or Rerun.
+    code = (
+        "import sys, wmr_mj, wmr_mj.cli; "
+        "print([m for m in ('numpy', 'mujoco', 'rerun') if m in sys.modules])"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]"
+
+
+@pytest.mark.parametrize(("sig", "code"), [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+@pytest.mark.parametrize("delay", [0.4, 1.5, 4.0])
+def test_signal_at_any_moment_of_the_real_command(sig, code, delay, tmp_path):
+    proc = subprocess.Popen(
+        [WMR_MJ, "run", "dry_circle", "--set", "duration=200", "--out", str(tmp_path / "o")],
+        cwd=tmp_path,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env={**os.environ, "MUJOCO_GL": "egl"},
+    )
+    time.sleep(delay)
+    proc.send_signal(sig)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == code, (proc.returncode, err)
+    assert "Traceback" not in err, err
+    assert err.strip().splitlines()[-1] in ("wmr-mj: interrupted", "wmr-mj: terminated"), err
+    left = [p for p in tmp_path.rglob("*") if p.is_file()]
+    assert left == [], left
+
+
+def test_stdout_on_a_full_disk_is_one_line_exit_2():
+    with open("/dev/full", "w") as full:
+        proc = subprocess.run([WMR_MJ, "list"], stdout=full, stderr=subprocess.PIPE, text=True)
+    assert proc.returncode == 2, proc.stderr
+    assert proc.stderr.strip() == "wmr-mj: error: cannot write to stdout (No space left on device)"
+
+
+def test_stdout_closed_early_is_silent():
+    proc = subprocess.Popen([WMR_MJ, "list"], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    assert proc.stdout is not None
+    proc.stdout.close()  # the reader has gone before the first line
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 0 and err == b"", err
+
+
+def test_stdout_errors_do_not_stop_the_command(tmp_path, monkeypatch, capsys):
+    class Broken:
+        def write(self, text):
+            raise BrokenPipeError(32, "Broken pipe")
+
+        def flush(self):
+            raise BrokenPipeError(32, "Broken pipe")
+
+        def isatty(self):
+            return False
+
+    monkeypatch.setattr(sys, "stdout", Broken())
+    metrics = tmp_path / "m.json"
+    short = ["--set", "duration=0.2", "--set", "eval_window=[0.0, 0.2]"]
+    argv = ["run", "dry_circle", *short, "--no-rrd", "--metrics", str(metrics)]
+    assert main(argv) == 0
+    assert metrics.is_file()
+
+
+def test_compare_without_a_suite_exits_1_when_a_run_diverges(tmp_path):
+    argv = [
+        "compare",
+        "dry_circle",
+        "--controllers",
+        "open_loop",
+        "--workers",
+        "1",
+        "--set",
+        "duration=1.0",
+        "--set",
+        "eval_window=[0.0, 1.0]",
+        "--set",
+        "divergence_error=0.01",
+        "--set",
+        "controller.open_loop.torque_L=1.0",
+        "--json",
+        str(tmp_path / "c.json"),
+    ]
+    assert main(argv) == 1
+    assert (tmp_path / "c.json").is_file()
