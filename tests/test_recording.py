@@ -13,11 +13,11 @@ import pyarrow as pa
 import pytest
 from rerun.chunk import RrdReader
 
-from wmr_mj import recording
-from wmr_mj.recording import write_recording
+from wmr_mj import viz
 from wmr_mj.scenario import from_dict
 from wmr_mj.sim import CHANNELS, Run
 from wmr_mj.types import INTERNAL_CHANNELS
+from wmr_mj.viz import record, write_recording
 
 N = 500
 DT = 0.002
@@ -180,7 +180,7 @@ def test_blueprint_embedded(two_runs):
     names = blueprint_names(path)
     assert names["Map (top-down)"] == "/"
     assert names["Robot (paper)"] == "/paper/robot"  # a chase camera in the robot's frame
-    for panel in recording.PANELS:
+    for panel in viz.PANELS:
         assert panel.title in names, panel.title
 
 
@@ -223,19 +223,19 @@ def test_several_scenarios_get_their_own_roots(tmp_path):
 
 
 def test_plan_prefixes():
-    groups = recording.plan([make_run("paper", 1), make_run("paper", 2), make_run("pid", 3)])
+    groups = viz.plan([make_run("paper", 1), make_run("paper", 2), make_run("pid", 3)])
     assert [s.prefix for s in groups[0].slots] == ["/paper", "/paper_2", "/pid"]
-    (g,) = recording.plan([make_run("paper", 1, "dry circle")])
+    (g,) = viz.plan([make_run("paper", 1, "dry circle")])
     assert g.root == "" and g.slots[0].prefix == "/paper"
     # Names are sanitised for entity paths; two that sanitise alike still get their own roots.
-    a, b = recording.plan([make_run("paper", 1, "dry circle"), make_run("paper", 2, "dry_circle")])
+    a, b = viz.plan([make_run("paper", 1, "dry circle"), make_run("paper", 2, "dry_circle")])
     assert (a.root, b.root) == ("/dry_circle", "/dry_circle_2")
     assert (a.slots[0].prefix, b.slots[0].prefix) == ("/dry_circle/paper", "/dry_circle_2/paper")
     with pytest.raises(ValueError, match="at least one run"):
-        recording.plan([])
+        viz.plan([])
     empty = Run(scenario(), "paper", {c: np.zeros(0) for c in CHANNELS})
     with pytest.raises(ValueError, match="'paper' of 't': empty trace"):
-        recording.plan([empty])
+        viz.plan([empty])
 
 
 def test_failed_write_keeps_older_file(tmp_path, monkeypatch):
@@ -245,7 +245,7 @@ def test_failed_write_keeps_older_file(tmp_path, monkeypatch):
     def boom(*args, **kwargs):
         raise RuntimeError("disk full")
 
-    monkeypatch.setattr(recording, "log_series", boom)
+    monkeypatch.setattr(record, "send_series", boom)
     with pytest.raises(RuntimeError, match="disk full"):
         write_recording(path, [make_run("paper", 1)])
     assert path.read_bytes() == b"older recording"

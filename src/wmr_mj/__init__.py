@@ -51,7 +51,7 @@ def __getattr__(name: str) -> Any:
 
 def write_recording(path: str, runs: list[Run]) -> None:
     """Write runs to one Rerun ``.rrd`` file (see :func:`wmr_mj.recording.write_recording`)."""
-    from .recording import write_recording as _write
+    from .viz import write_recording as _write
 
     _write(path, runs)
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -19,6 +19,7 @@ from . import metrics as metrics_mod
 from .control import registry
 from .errors import InputError
 from .kinematics import tracking_error
+from .observe import NEVER, Observer, Schedule
 from .reference import make_reference
 from .scenario import Scenario
 from .sensors import Sensors
@@ -105,6 +106,7 @@ def simulate(
     scenario: Scenario,
     controller: str | None = None,
     progress: Callable[[float], None] | None = None,
+    observers: Sequence[Observer] = (),
 ) -> Run:
     """Run a scenario's closed loop.
 
@@ -113,6 +115,8 @@ def simulate(
         controller: a registered controller name; overrides ``scenario.controller.kind``. The
             controller uses its own parameter table of the scenario.
         progress: called now and then with the fraction done (0..1).
+        observers: hooks called every few control periods with the plant and the trace so
+            far (live streaming, camera frames, a viewer; see :mod:`wmr_mj.observe`).
 
     Returns:
         The :class:`Run`. A run that diverges (non-finite state, a solver warning, position
@@ -148,6 +152,8 @@ def simulate(
     extend = block.extend
     k0 = 0  # the first period in ``block``
     k = 0
+    schedule = Schedule(observers, CHANNELS)
+    due = schedule.fire(0, plant, buf)
     for k in range(n):
         t = k * dt
         meas = read(plant)
@@ -181,6 +187,11 @@ def simulate(
             break
         if progress is not None and k % every == 0:
             progress(k / n)
+        if k + 1 == due:  # an observer looks at the run (trace flushed up to here)
+            k0 = _flush(buf, block, k0)
+            due = schedule.fire(k + 1, plant, buf)
+            if due == NEVER:
+                break
     _flush(buf, block, k0)
     used = k + 1
     if used < n:  # stopped early: keep only the samples taken, free the rest

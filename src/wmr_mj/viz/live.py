@@ -1,0 +1,236 @@
+"""Live streaming to a Rerun viewer or server, the way Rerun's own examples do it.
+
+:class:`LiveOptions` are the examples' flags: ``spawn`` a native viewer, ``connect`` to a
+running viewer or gRPC server by URL, ``serve_web`` (host a gRPC server on 127.0.0.1 and the
+web viewer). :class:`LiveSession` is one open recording stream with those sinks.
+:class:`LiveObserver` is a loop observer (:mod:`wmr_mj.observe`) that sends the run in
+blocks of ``block_s`` simulated seconds as columns (``send_columns``), never a log call per
+step: the static scene and the blueprint first, then each new block of the trace, the moving
+robot, the driven path so far and any new camera frames.
+"""
+
+from __future__ import annotations
+
+import shutil
+import sys
+import time
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import rerun as rr
+
+from .blueprint import build_blueprint
+from .entities import (
+    log_path,
+    log_reference_path,
+    log_robot_body,
+    log_robot_params,
+    log_terrain,
+    log_world,
+    send_pose,
+    send_series,
+    send_target,
+    series_of,
+    time_of,
+)
+from .layout import PANELS, camera_path, extent, plan
+
+if TYPE_CHECKING:
+    from ..scenario import Scenario
+    from ..sim import Run
+    from .camera import CameraObserver
+
+DEFAULT_URL = "rerun+http://127.0.0.1:9876/proxy"
+"""Where ``--connect`` without a URL streams to (a viewer on this machine, Rerun's default)."""
+
+BLOCK_S = 0.25
+"""Simulated seconds of a live block."""
+
+PATH_EVERY = 10
+"""Live path: every how many samples a point (the file keeps every sample)."""
+
+
+@dataclass(frozen=True)
+class LiveOptions:
+    """Where a live stream goes (any combination; none of them means no live stream).
+
+    Attributes:
+        spawn: start a native Rerun viewer and stream to it.
+        connect: URL of a running viewer or gRPC server (``rerun+http://HOST:PORT/proxy``).
+        serve_web: host a gRPC server on 127.0.0.1 and serve the web viewer for it.
+        port: the spawned viewer's gRPC port.
+        grpc_port: the gRPC server's port for ``serve_web``.
+        web_port: the web viewer's HTTP port for ``serve_web``.
+
+    """
+
+    spawn: bool = False
+    connect: str | None = None
+    serve_web: bool = False
+    port: int = 9876
+    grpc_port: int = 9877
+    web_port: int = 9090
+
+    @property
+    def enabled(self) -> bool:
+        """Whether any live sink is asked for."""
+        return self.spawn or self.connect is not None or self.serve_web
+
+
+def _rerun_executable() -> str | None:
+    """The ``rerun`` CLI of this environment (beside the interpreter), else the one on PATH."""
+    here = Path(sys.executable).with_name("rerun")
+    return str(here) if here.exists() else shutil.which("rerun")
+
+
+class LiveSession:
+    """One live recording stream with the sinks of :class:`LiveOptions`.
+
+    Attributes:
+        rec: the stream.
+        web_url: the web viewer's address when serving it, else None.
+
+    """
+
+    def __init__(self, options: LiveOptions, app_id: str = "wmr_mj") -> None:
+        """Open the sinks (a spawned viewer starts now); nothing is logged yet."""
+        if not options.enabled:
+            raise ValueError("LiveSession needs spawn, connect or serve_web")
+        self.options = options
+        self.rec = rr.RecordingStream(app_id)
+        self.web_url: str | None = None
+        sinks: list[Any] = []
+        if options.spawn:
+            rr.spawn(
+                port=options.port,
+                connect=False,
+                executable_path=_rerun_executable(),
+                recording=self.rec,
+            )
+            sinks.append(rr.GrpcSink(f"rerun+http://127.0.0.1:{options.port}/proxy"))
+        if options.connect is not None:
+            sinks.append(rr.GrpcSink(options.connect))
+        server = None
+        if options.serve_web:
+            server = rr.GrpcServerSink(bind_ip="127.0.0.1", port=options.grpc_port)
+            sinks.append(server)
+        self.rec.set_sinks(*sinks)
+        if server is not None:
+            rr.serve_web_viewer(
+                web_port=options.web_port, open_browser=False, connect_to=server.uri
+            )
+            self.web_url = f"http://127.0.0.1:{options.web_port}/?url={server.uri}"
+
+    def wait(self) -> None:
+        """Keep serving the web viewer until Ctrl-C (no-op unless ``serve_web``)."""
+        if self.web_url is None:
+            return
+        print(f"serving the web viewer at {self.web_url} (Ctrl-C to stop)", file=sys.stderr)
+        try:
+            while True:
+                time.sleep(1.0)
+        except KeyboardInterrupt:
+            pass
+
+    def close(self) -> None:
+        """Flush what is queued and close every sink."""
+        self.rec.flush(timeout_sec=10.0)
+        self.rec.disconnect()
+
+
+def reference_trace(scenario: Scenario, spacing: float = 0.02) -> dict[str, np.ndarray]:
+    """The reference path ``t, x_r, y_r`` sampled every ``spacing`` s over the scenario."""
+    from ..reference import make_reference
+
+    ref = make_reference(scenario.reference)
+    t = np.arange(0.0, scenario.duration + 0.5 * spacing, spacing)
+    samples = [ref.at(float(ti)) for ti in t]
+    return {
+        "t": t,
+        "x_r": np.array([s.x_r for s in samples]),
+        "y_r": np.array([s.y_r for s in samples]),
+    }
+
+
+class LiveObserver:
+    """Stream one run into a :class:`LiveSession` as it goes, in blocks of columns.
+
+    Attributes:
+        every: control periods a block.
+        send_s: wall time spent sending, s (the streaming cost).
+
+    """
+
+    def __init__(
+        self,
+        session: LiveSession,
+        scenario: Scenario,
+        controller: str,
+        *,
+        block_s: float = BLOCK_S,
+        camera: CameraObserver | None = None,
+    ) -> None:
+        """Log the static scene and the blueprint now; blocks follow from the loop."""
+        from ..sim import Run
+
+        t0 = time.perf_counter()
+        self.rec = session.rec
+        self.every = max(1, round(block_s / scenario.plant.control_dt))
+        self.camera = camera
+        self.scenario = scenario
+        skeleton = Run(scenario, controller, reference_trace(scenario))
+        (group,) = plan([skeleton])
+        self.slot = group.slots[0]
+        self.root = group.root
+        every_channel = {c for p in PANELS for c in p.channels}
+        cameras = {self.slot.prefix: camera.camera} if camera is not None else {}
+        self.rec.send_blueprint(
+            build_blueprint([group], {self.slot.prefix: every_channel}, cameras)
+        )
+        self.rec.send_recording_name(f"{scenario.name}: {controller} (live)")
+        log_world(self.rec, self.root)
+        log_terrain(self.rec, self.root, scenario.terrain, extent(group))
+        log_reference_path(self.rec, self.root, skeleton.trace)
+        log_robot_params(self.rec, self.root, scenario.robot, 0.0, scenario.duration)
+        log_robot_body(self.rec, self.slot, scenario.robot)
+        if camera is not None:
+            from .camera import log_footage_style
+
+            log_footage_style(self.rec, camera_path(self.slot.prefix), camera.footage)
+        self.sent = 0
+        self.frames_sent = 0
+        self.styled: set[str] = set()
+        self.send_s = time.perf_counter() - t0
+
+    def _send(self, trace: Mapping[str, np.ndarray]) -> None:
+        t0 = time.perf_counter()
+        n = len(trace["t"])
+        if n > self.sent:
+            start = self.sent
+            send_target(self.rec, self.root, trace, start)
+            send_pose(self.rec, self.slot, trace, self.scenario.robot, start)
+            send_series(self.rec, self.slot, time_of(trace), series_of(trace), self.styled, start)
+            log_path(self.rec, self.slot, trace, PATH_EVERY)
+            self.sent = n
+        if self.camera is not None:
+            from .camera import send_footage
+
+            footage = self.camera.footage
+            send_footage(self.rec, camera_path(self.slot.prefix), footage, self.frames_sent)
+            self.frames_sent = len(footage.samples)
+        self.send_s += time.perf_counter() - t0
+
+    def __call__(self, k: int, plant: Any, trace: Mapping[str, np.ndarray]) -> bool:
+        """Loop hook: send the samples taken since the last block; never stops the run."""
+        self._send(trace)
+        return False
+
+    def finish(self, run: Run) -> None:
+        """Send what the last block left: the trace's end, the whole path, the last frames."""
+        self._send(run.trace)
+        t0 = time.perf_counter()
+        log_path(self.rec, self.slot, run.trace)
+        self.send_s += time.perf_counter() - t0
