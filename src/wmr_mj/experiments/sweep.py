@@ -1,0 +1,188 @@
+"""Sweeps: a grid of scenario overrides, each point an ensemble run with every controller.
+
+The work is cut into fixed batches (one grid point, one controller, ``batch_size``
+consecutive members), the same for every engine and worker count, so one command gives
+one set of numbers wherever it runs. An engine maps :func:`run_batch` over the batches;
+finished batches go to the resume cache as they arrive. The result is the sweep JSON of
+``design.md``: ``{"axes": {key: values}, "points": [{"overrides": {...}, "results": <the
+compare JSON of that point>}, ...]}``. Wall-clock times are left out of it: they differ
+from run to run and are not a result.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any, Protocol, TypeVar
+
+from ..errors import InputError
+from ..scenario import Scenario
+from .cache import Cache, cache_key
+from .grid import Axis, points, validate
+
+T = TypeVar("T")
+R = TypeVar("R")
+
+DEFAULT_BATCH = 4
+"""Members a batch runs by default: small enough to spread a point over many workers."""
+
+UNTIMED = ("wall_time_s",)
+"""Metrics left out of a sweep's results: they measure the machine, not the controller."""
+
+
+class Engine(Protocol):
+    """Maps a function over items, in input order, reporting each result as it finishes."""
+
+    def map(
+        self,
+        fn: Callable[[T], R],
+        items: Sequence[T],
+        on_done: Callable[[int, R], None] | None = None,
+    ) -> list[R]:
+        """``[fn(x) for x in items]``; ``on_done(index, result)`` as each finishes."""
+        ...
+
+
+@dataclass(frozen=True)
+class Batch:
+    """One unit of work: consecutive members of one grid point, with one controller."""
+
+    point: int
+    controller: str
+    first: int
+    scenarios: tuple[Scenario, ...]
+
+    def key(self) -> str:
+        """The cache key: the members' full specification, the controller, the version."""
+        return cache_key((self.controller, self.scenarios))
+
+
+def run_batch(batch: Batch) -> list[dict[str, Any]]:
+    """Run every member of ``batch``: one metrics dict a member, timings left out."""
+    from ..sim import simulate
+
+    out = []
+    for scenario in batch.scenarios:
+        run = simulate(scenario, batch.controller)
+        out.append({k: v for k, v in run.metrics.items() if k not in UNTIMED})
+    return out
+
+
+def _members(scenario: Scenario, members: int | None) -> list[Scenario]:
+    # The ensemble of the stats helper (issue 12) replaces this once it lands.
+    if members not in (None, 1):
+        raise InputError(f"--members {members}: ensembles are not available yet; use 1")
+    return [scenario]
+
+
+@dataclass(frozen=True)
+class Plan:
+    """A validated sweep: its axes, points, member scenarios and batches."""
+
+    scenario: str
+    axes: tuple[Axis, ...]
+    points: tuple[dict[str, Any], ...]
+    members: tuple[tuple[Scenario, ...], ...]
+    controllers: tuple[str, ...]
+    batches: tuple[Batch, ...]
+
+
+def plan(
+    scenario: str,
+    axes: Sequence[Axis],
+    controllers: Sequence[str],
+    members: int | None = None,
+    overrides: Mapping[str, Any] | None = None,
+    batch_size: int = DEFAULT_BATCH,
+) -> Plan:
+    """Validate the whole sweep and cut it into batches; nothing runs.
+
+    Args:
+        scenario: a scenario path or bundled name.
+        axes: the grid (see :mod:`wmr_mj.experiments.grid`).
+        controllers: registered controller names.
+        members: ensemble members a point (default: the scenario's own count).
+        overrides: ``--set`` overrides applied to every point before the grid's.
+        batch_size: members a batch; fixed by the command, never by the workers.
+
+    Raises:
+        InputError: a bad point (named), controller, member count or batch size.
+    """
+    from ..control import registry
+
+    if isinstance(batch_size, bool) or batch_size < 1:
+        raise InputError(f"--batch: expected an integer >= 1, got {batch_size}")
+    if not controllers:
+        raise InputError("--controllers: expected names like paper,uncompensated")
+    for i, c in enumerate(controllers):
+        registry.get(c)
+        if c in controllers[:i]:
+            raise InputError(f"--controllers: {c} is given twice")
+    grid = points(axes)
+    loaded = validate(scenario, dict(overrides or {}), grid)
+    ensembles = tuple(tuple(_members(s, members)) for s in loaded)
+    batches = tuple(
+        Batch(p, c, k, ens[k : k + batch_size])
+        for p, ens in enumerate(ensembles)
+        for c in controllers
+        for k in range(0, len(ens), batch_size)
+    )
+    return Plan(scenario, tuple(axes), tuple(grid), ensembles, tuple(controllers), batches)
+
+
+def _point_results(
+    name: str, controllers: Sequence[str], per: Mapping[str, list[dict[str, Any]]]
+) -> dict[str, Any]:
+    # The compare JSON of one point; the stats helper's builder replaces this once it lands.
+    return {name: {c: {**per[c][0], "members": per[c]} for c in controllers}}
+
+
+def run(
+    sweep: Plan,
+    engine: Engine,
+    cache: Cache | None = None,
+    resume: bool = False,
+    progress: Callable[[int, int], None] | None = None,
+) -> dict[str, Any]:
+    """Run a planned sweep on ``engine``; the sweep JSON (as Python values).
+
+    Args:
+        sweep: from :func:`plan`.
+        engine: a local or Dask engine.
+        cache: where finished batches are stored as they arrive (None: nowhere).
+        resume: take batches already in ``cache`` instead of running them again.
+        progress: called as ``progress(done, total)`` in batches, cached ones included.
+    """
+    batches = sweep.batches
+    keys = [b.key() for b in batches]
+    results: list[list[dict[str, Any]] | None] = [None] * len(batches)
+    if resume and cache is not None:
+        for i, key in enumerate(keys):
+            results[i] = cache.get(key)
+    todo = [i for i, r in enumerate(results) if r is None]
+    done = len(batches) - len(todo)
+    if progress is not None:
+        progress(done, len(batches))
+
+    def finished(j: int, value: list[dict[str, Any]]) -> None:
+        nonlocal done
+        i = todo[j]
+        results[i] = value
+        if cache is not None:
+            cache.put(keys[i], value)
+        done += 1
+        if progress is not None:
+            progress(done, len(batches))
+
+    engine.map(run_batch, [batches[i] for i in todo], on_done=finished)
+    out_points = []
+    for p, point in enumerate(sweep.points):
+        per: dict[str, list[dict[str, Any]]] = {c: [] for c in sweep.controllers}
+        for b, value in zip(batches, results, strict=True):
+            if b.point == p and value is not None:
+                per[b.controller].extend(value)
+        name = sweep.members[p][0].name
+        out_points.append(
+            {"overrides": dict(point), "results": _point_results(name, sweep.controllers, per)}
+        )
+    return {"axes": {a.key: list(a.values) for a in sweep.axes}, "points": out_points}
