@@ -93,8 +93,10 @@ def plot_files(folder: Path, scenario: str) -> list[Path]:
 
 
 def write_plots(data: Mapping[str, Any], files: Sequence[Path], title: str) -> None:
-    """One PNG per metric of :data:`PLOT_METRICS`: the metric against the first axis, a line
-    per controller (and per value of any further axis) with its 95 % band.
+    """One PNG per metric of :data:`PLOT_METRICS`, against the first axis.
+
+    A line per controller (and line style per value of any further axis), with its 95 %
+    band where the points have an ensemble summary.
 
     Raises:
         ImportError: matplotlib (the ``plots`` extra) is not installed.
@@ -127,11 +129,8 @@ def write_plots(data: Mapping[str, Any], files: Sequence[Path], title: str) -> N
                     (per_controller,) = point["results"].values()
                     series.append(_entry(per_controller[controller], metric))
                 value, lo, hi = (list(col) for col in zip(*series, strict=True))
-                name = controller + (
-                    " (" + ", ".join(f"{k}={v}" for k, v in zip(axes[1:], others, strict=True)) + ")"
-                    if others
-                    else ""
-                )
+                where = ", ".join(f"{k}={v}" for k, v in zip(axes[1:], others, strict=True))
+                name = f"{controller} ({where})" if others else controller
                 style = {"color": f"C{ci}", "ls": ["-", "--", ":", "-."][ri % 4]}
                 ax.plot(pos, value, marker="o", ms=3, label=name, **style)
                 ax.fill_between(pos, lo, hi, color=f"C{ci}", alpha=0.18, lw=0)
