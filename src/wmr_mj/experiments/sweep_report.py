@@ -131,8 +131,8 @@ def write_plots(data: Mapping[str, Any], files: Sequence[Path], title: str) -> N
                 value, lo, hi = (list(col) for col in zip(*series, strict=True))
                 where = ", ".join(f"{k}={v}" for k, v in zip(axes[1:], others, strict=True))
                 name = f"{controller} ({where})" if others else controller
-                style = {"color": f"C{ci}", "ls": ["-", "--", ":", "-."][ri % 4]}
-                ax.plot(pos, value, marker="o", ms=3, label=name, **style)
+                dash = ["-", "--", ":", "-."][ri % 4]
+                ax.plot(pos, value, marker="o", ms=3, label=name, color=f"C{ci}", ls=dash)
                 ax.fill_between(pos, lo, hi, color=f"C{ci}", alpha=0.18, lw=0)
         ax.set(xlabel=axes[0], ylabel=label, title=title)
         if not numeric:
