@@ -59,7 +59,7 @@ def streamed(tmp_path_factory):
     scenario = short("wet_patch")
     with grpc_server(save) as url:
         session = LiveSession(LiveOptions(connect=url))
-        live = LiveObserver(session, scenario, "paper", block_s=0.1)
+        live = LiveObserver(session, scenario, "paper", block_s=0.1, min_wall_s=0.0)
         calls: list[int] = []
 
         class Count:
@@ -87,13 +87,14 @@ def test_blocks_are_called_every_block_and_see_the_trace_so_far(streamed):
 
 def test_every_sample_arrived_once_with_its_time(streamed):
     got, run, _, _ = streamed
-    for channel in ("x", "v", "tau_L", "slip_R", "m_hat"):
+    for channel in ("e_theta", "v", "tau_L", "slip_R", "m_hat"):
         t, v = scalars(got, f"/paper/trace/{channel}")
         np.testing.assert_allclose(t, run.trace["t"], atol=1e-9, err_msg=channel)
         np.testing.assert_array_equal(v, run.trace[channel], err_msg=channel)
     t, err = scalars(got, "/paper/trace/position_error")
     tr = run.trace
     np.testing.assert_allclose(err, np.hypot(tr["x_r"] - tr["x"], tr["y_r"] - tr["y"]))
+    assert "/paper/trace/Fx_L" not in got  # live sends what the panels show; the file has all
     t, rows = got["/paper/robot"]["Transform3D:translation"]
     assert len(t) == len(tr["t"])
     np.testing.assert_allclose(

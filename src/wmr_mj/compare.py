@@ -289,6 +289,9 @@ def cmd_compare(args: argparse.Namespace) -> int:
         [("--report", args.report), ("--json", args.json), *rrds], inputs
     )
     rrd = Path(args.rrd) if args.rrd is not None else None
+    from .cli.watch import live_options, stream_runs
+
+    live = live_options(args)
     runs = run_all(scenarios, controllers, overrides, args.workers)
     results = metrics_of(runs)
     table = markdown_table(results)
@@ -312,6 +315,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
         else:
             for name, per in runs.items():
                 write_recording(rrd.with_name(f"{rrd.stem}_{name}{rrd.suffix}"), list(per.values()))
+    stream_runs(live, [r for per in runs.values() for r in per.values()])
     if suite:
         for f in failures:
             print(f"FAIL {f}", file=sys.stderr)
@@ -342,4 +346,7 @@ def add_compare_parser(sub: Any) -> None:
     p.add_argument("--report", help="markdown report path")
     p.add_argument("--json", help="JSON path: {scenario: {controller: metrics}}")
     p.add_argument("--rrd", help="recording path; one file per scenario when several")
+    from .cli.watch import add_watch_args
+
+    add_watch_args(p, camera=False)
     p.set_defaults(func=cmd_compare)

@@ -1,4 +1,4 @@
-"""The ``wmr-mj`` command: ``run``, ``compare``, ``paper``, ``list``.
+"""The ``wmr-mj`` command: ``run``, ``compare``, ``paper``, ``list``, ``view``.
 
 Exit codes (see :mod:`wmr_mj.cli.common`): 0 success; 1 a run diverged or a gate failed; 2 bad
 input; 3 an internal error (a bug); 130 interrupted; 143 terminated.
@@ -14,6 +14,7 @@ from .common import Parser, run_guarded
 from .listing import add_list_parser
 from .paper import add_paper_parser
 from .run import add_run_parser
+from .view import add_view_parser
 
 
 def make_parser() -> argparse.ArgumentParser:
@@ -23,6 +24,7 @@ def make_parser() -> argparse.ArgumentParser:
     add_run_parser(sub)
     add_paper_parser(sub)
     add_list_parser(sub)
+    add_view_parser(sub)
     from ..compare import add_compare_parser
 
     add_compare_parser(sub)

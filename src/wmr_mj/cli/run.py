@@ -15,6 +15,7 @@ from .common import (
     set_overrides,
     to_json,
 )
+from .watch import Watching, add_watch_args, camera_request, live_options, watching
 
 SUMMARY = (
     ("rms_position_error_m", "rms pos err [m]"),
@@ -53,14 +54,29 @@ def cmd_run(args: argparse.Namespace) -> int:
     inputs = [resolve(args.scenario)[0]]  # a bundled file too: never write over the package
     rrd_path, metrics_path = check_outputs([(rrd_label, rrd), (metrics_label, metrics)], inputs)
     assert metrics_path is not None
+    live, camera = live_options(args), camera_request(args, scenario)
     from ..sim import simulate
 
-    with progress(f"{scenario.name}/{name}") as report:
-        run = simulate(scenario, name, progress=report)
-    if rrd_path is not None:
-        from ..recording import write_recording
+    with watching(live, camera, scenario, name) as watch:
+        with progress(f"{scenario.name}/{name}") as report:
+            run = simulate(scenario, name, progress=report, observers=watch.observers)
+        footage = watch.finish(run)
+        if rrd_path is not None:
+            from ..viz import write_recording
 
-        write_recording(rrd_path, [run])
+            write_recording(rrd_path, [run], footage=[footage])
+        return _finish(scenario, name, run, rrd_path, metrics_path, watch)
+
+
+def _finish(
+    scenario: Any,
+    name: str,
+    run: Any,
+    rrd_path: Any,
+    metrics_path: Any,
+    watch: Watching,
+) -> int:
+    """Write the metrics, print the summary (and what watching cost); the exit code."""
     from ..atomic import write_text
 
     write_text(
@@ -84,6 +100,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     print(f"  metrics: {metrics_path}")
     if rrd_path is not None:
         print(f"  recording: {rrd_path}  (open with: rerun {rrd_path})")
+    watch.report(run)
     return EXIT_FAILED if run.diverged_reason else EXIT_OK
 
 
@@ -103,4 +120,5 @@ def add_run_parser(sub: Any) -> None:
     where.add_argument("--no-rrd", action="store_true", help="write no recording")
     run.add_argument("--metrics", help="metrics JSON path (default: OUT/..metrics.json)")
     run.add_argument("--out", default="out", help="folder of default outputs (default: out)")
+    add_watch_args(run, camera=True)
     run.set_defaults(func=cmd_run)

@@ -228,6 +228,7 @@ class CameraObserver:
         self._renderer: Any = None
         self._cam: Any = None
         self._dt = dt
+        self._closed = False
         self._path: np.ndarray | None = path_points(scenario)
 
     def _setup(self, model: mujoco.MjModel) -> None:
@@ -294,7 +295,10 @@ class CameraObserver:
             self.footage.keyframes.append(key)
 
     def close(self) -> Footage:
-        """Flush the encoder and free the renderer; returns the footage."""
+        """Flush the encoder and free the renderer (once); returns the footage."""
+        if self._closed:
+            return self.footage
+        self._closed = True
         self._add(self.encoder.encode(None, len(self._frame_times)))
         if self._renderer is not None:
             self._renderer.close()

@@ -5,12 +5,14 @@ running viewer or gRPC server by URL, ``serve_web`` (host a gRPC server on 127.0
 web viewer). :class:`LiveSession` is one open recording stream with those sinks.
 :class:`LiveObserver` is a loop observer (:mod:`wmr_mj.observe`) that sends the run in
 blocks of ``block_s`` simulated seconds as columns (``send_columns``), never a log call per
-step: the static scene and the blueprint first, then each new block of the trace, the moving
-robot, the driven path so far and any new camera frames.
+step, and at most every ``min_wall_s`` wall seconds: the static scene and the blueprint
+first, then each new block of the trace (the channels the panels show), the moving robot,
+the driven path so far and any new camera frames.
 """
 
 from __future__ import annotations
 
+import math
 import shutil
 import sys
 import time
@@ -47,7 +49,15 @@ DEFAULT_URL = "rerun+http://127.0.0.1:9876/proxy"
 """Where ``--connect`` without a URL streams to (a viewer on this machine, Rerun's default)."""
 
 BLOCK_S = 0.25
-"""Simulated seconds of a live block."""
+"""Simulated seconds of a live block (at least)."""
+
+MIN_WALL_S = 0.5
+"""Wall seconds between two sends (at least): a run much faster than real time would
+otherwise pay a send (some 25 ``send_columns`` calls, about 0.4 ms each) for every block,
+hundreds a second, more than anyone can watch; a block due sooner goes with the next one."""
+
+LIVE_CHANNELS = frozenset(c for p in PANELS for c in p.channels)
+"""The series a live stream sends: those its panels show (the file keeps every channel)."""
 
 PATH_EVERY = 10
 """Live path: every how many samples a point (the file keeps every sample)."""
@@ -171,24 +181,37 @@ class LiveObserver:
         controller: str,
         *,
         block_s: float = BLOCK_S,
+        min_wall_s: float = MIN_WALL_S,
         camera: CameraObserver | None = None,
     ) -> None:
-        """Log the static scene and the blueprint now; blocks follow from the loop."""
+        """Log the static scene and the blueprint now; blocks follow from the loop.
+
+        Args:
+            session: the open live stream.
+            scenario: the scenario being run.
+            controller: the controller's name (the run's prefix).
+            block_s: simulated seconds between the loop's calls.
+            min_wall_s: wall seconds between two sends (0: send at every call).
+            camera: a camera observer whose new frames each send carries.
+
+        """
         from ..sim import Run
 
         t0 = time.perf_counter()
         self.rec = session.rec
         self.every = max(1, round(block_s / scenario.plant.control_dt))
+        self.min_wall_s = min_wall_s
+        self.sends = 0
+        self._last = -math.inf
         self.camera = camera
         self.scenario = scenario
         skeleton = Run(scenario, controller, reference_trace(scenario))
         (group,) = plan([skeleton])
         self.slot = group.slots[0]
         self.root = group.root
-        every_channel = {c for p in PANELS for c in p.channels}
         cameras = {self.slot.prefix: camera.camera} if camera is not None else {}
         self.rec.send_blueprint(
-            build_blueprint([group], {self.slot.prefix: every_channel}, cameras)
+            build_blueprint([group], {self.slot.prefix: LIVE_CHANNELS}, cameras)
         )
         self.rec.send_recording_name(f"{scenario.name}: {controller} (live)")
         log_world(self.rec, self.root)
@@ -206,13 +229,15 @@ class LiveObserver:
         self.send_s = time.perf_counter() - t0
 
     def _send(self, trace: Mapping[str, np.ndarray]) -> None:
-        t0 = time.perf_counter()
+        t0 = self._last = time.perf_counter()
+        self.sends += 1
         n = len(trace["t"])
         if n > self.sent:
             start = self.sent
             send_target(self.rec, self.root, trace, start)
             send_pose(self.rec, self.slot, trace, self.scenario.robot, start)
-            send_series(self.rec, self.slot, time_of(trace), series_of(trace), self.styled, start)
+            shown = {c: v for c, v in series_of(trace).items() if c in LIVE_CHANNELS}
+            send_series(self.rec, self.slot, time_of(trace), shown, self.styled, start)
             log_path(self.rec, self.slot, trace, PATH_EVERY)
             self.sent = n
         if self.camera is not None:
@@ -224,8 +249,9 @@ class LiveObserver:
         self.send_s += time.perf_counter() - t0
 
     def __call__(self, k: int, plant: Any, trace: Mapping[str, np.ndarray]) -> bool:
-        """Loop hook: send the samples taken since the last block; never stops the run."""
-        self._send(trace)
+        """Loop hook: send the samples taken since the last send; never stops the run."""
+        if time.perf_counter() - self._last >= self.min_wall_s:
+            self._send(trace)
         return False
 
     def finish(self, run: Run) -> None:
