@@ -23,7 +23,7 @@ def _meas(x: float, y: float, theta: float, psi_L: float = 0.0, psi_R: float = 0
 
 def test_velocity_command_is_kanayamas_law() -> None:
     p = SPEC.params_cls(kx=2.0, ky=4.0, ktheta=3.0)
-    ctrl = SPEC.factory(p, RobotParams(), DT)
+    ctrl = SPEC.factory([p], [RobotParams()], DT)
     ref = RefSample(0.0, 1.0, 0.5, 0.3, 1.2, 0.4, 0.0, 0.0)
     ctrl.reset(_meas(0.0, 0.0, 0.1), ref)
     ctrl.step(_meas(0.0, 0.0, 0.1), ref)
@@ -40,7 +40,7 @@ def test_integrator_does_not_wind_up_while_saturated() -> None:
     # within its clamp and is frozen while saturated, so as soon as the wheel reaches its
     # target speed the torque returns inside the limit instead of staying pinned there.
     robot = RobotParams(torque_limit=1.0)
-    ctrl = SPEC.factory(SPEC.params_cls(), robot, DT)
+    ctrl = SPEC.factory([SPEC.params_cls()], [robot], DT)
     ref = RefSample(0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0)  # on the reference: v_c = v_r
     ctrl.reset(_meas(0.0, 0.0, 0.0), ref)
     for _ in range(round(5.0 / DT)):
@@ -55,7 +55,7 @@ def test_tracks_a_feasible_circle_on_the_ideal_model() -> None:
     # No slip, no disturbance, 1 m/s circle with a smooth start: the cascade tracks to
     # millimetres (the PI loops' integral action removes the steady wheel-speed error).
     robot = RobotParams(torque_limit=4.0)
-    ctrl = SPEC.factory(SPEC.params_cls(), robot, DT)
+    ctrl = SPEC.factory([SPEC.params_cls()], [robot], DT)
     plant = IdealPlant(robot, IdealPlantParams(disturbance="none"), 1e-3, Pose(-0.2, -0.1, 0.1))
     ref = make_reference(ReferenceParams(v=1.0, omega=0.5, ramp_time=2.0))
     errs = []

@@ -55,24 +55,26 @@ def test_law_rates_match_finite_differences_along_a_trajectory() -> None:
     assert checked > 250
 
 
-def _v2_rate_from_dynamics(e: tuple[float, float, float], v_r: float, omega_r: float) -> float:
+def _v2_rate_from_dynamics(e: tuple, v_r, omega_r):
     # dV2/dt = grad V2 . de/dt with de/dt from (14) at z = z_c (perfect velocity tracking)
     e_x, e_y, e_theta = e
     v_c, omega_c = kinematic_law(e_x, e_y, e_theta, v_r, omega_r, kx=KX, ky=KY)
     de_x, de_y, de_theta = error_rates(e_x, e_y, e_theta, v_c, omega_c, v_r, omega_r)
-    return e_x * de_x + e_y * de_y + math.sin(0.5 * e_theta) * de_theta
+    return e_x * de_x + e_y * de_y + np.sin(0.5 * e_theta) * de_theta
 
 
 def test_lyapunov_identity_on_random_states() -> None:
     # The identity is exact algebra (sin e = 2 sin(e/2) cos(e/2)): only rounding of O(10)
     # terms remains, hence 1e-11.
+    # Evaluated on a batch of 2000 states at once: the laws as the batched loop runs them.
     rng = np.random.default_rng(7)
-    for _ in range(2000):
-        e = (rng.normal(0, 2), rng.normal(0, 2), rng.uniform(-math.pi, math.pi))
-        v_r, omega_r = rng.uniform(-4, 4), rng.uniform(-3, 3)
-        assert _v2_rate_from_dynamics(e, v_r, omega_r) == pytest.approx(
-            lyapunov_rate(e[0], e[2], kx=KX, ky=KY), abs=1e-11
-        ), f"e = {e}, v_r = {v_r}, omega_r = {omega_r}"
+    n = 2000
+    e = (rng.normal(0, 2, n), rng.normal(0, 2, n), rng.uniform(-math.pi, math.pi, n))
+    v_r, omega_r = rng.uniform(-4, 4, n), rng.uniform(-3, 3, n)
+    got = _v2_rate_from_dynamics(e, v_r, omega_r)
+    want = lyapunov_rate(e[0], e[2], kx=KX, ky=KY)
+    bad = np.flatnonzero(np.abs(got - want) > 1e-11)
+    assert bad.size == 0, f"first failing state: {[a[bad[0]] for a in e]}"
 
 
 def test_lyapunov_identity_along_a_closed_loop_trajectory() -> None:

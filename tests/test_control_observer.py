@@ -11,7 +11,8 @@ from wmr_mj.control import registry
 from wmr_mj.control.observer import DisturbanceObserver
 from wmr_mj.plants.ideal import IdealPlant, IdealPlantParams
 from wmr_mj.reference import ReferenceParams, make_reference
-from wmr_mj.types import Pose, RobotParams
+from wmr_mj.sim.adapter import ScalarPlants
+from wmr_mj.types import BatchRef, Pose, RobotParams
 
 M_HAT, L, DT = 5.0, 30.0, 1e-3
 LAM = L * DT / M_HAT  # per-step observer gain, 0.006
@@ -90,52 +91,65 @@ def test_estimate_is_independent_of_the_torque_signal() -> None:
 
 
 class _FlippedSign:
-    """Wraps an observer so the torque law adds its estimate (the printed sign slip)."""
+    """Wraps an observer so the torque law adds its estimate (the printed sign slip) for the
+    members where ``sign`` is -1."""
 
-    def __init__(self, inner: DisturbanceObserver) -> None:
+    def __init__(self, inner: DisturbanceObserver, sign: np.ndarray) -> None:
         self.inner = inner
+        self.sign = sign
 
     def reset(self, *args: float) -> None:
         self.inner.reset(*args)
 
-    def estimate(self, v: float, omega: float) -> tuple[float, float]:
+    def estimate(self, v: np.ndarray, omega: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         d_v, d_o = self.inner.estimate(v, omega)
-        return -d_v, -d_o
+        return self.sign * d_v, self.sign * d_o
 
-    def update(self, *args: float) -> None:
+    def update(self, *args: np.ndarray) -> None:
         self.inner.update(*args)
 
 
-def _closed_loop_error(variant: str) -> float:
+def _closed_loop_errors() -> np.ndarray:
     """RMS position error over 4-8 s on the ideal plant with the paper's Fbar (a near-constant
-    3 N force and 4 N m moment on this circle), with k2 = 0 so only the observer rejects it."""
+    3 N force and 4 N m moment on this circle), with k2 = 0 so only the observer rejects it.
+
+    One batched controller runs three members: the observer cancelling (the code's sign), no
+    observer, and the observer added (the printed sign).
+    """
     robot = RobotParams(torque_limit=100.0)
-    name = "no_dob" if variant == "none" else "paper"
-    spec = registry.get(name)
-    params = spec.params_cls(k2=0.0, switching="sat")
-    ctrl = spec.factory(params, robot, DT)
-    if variant == "flipped":
-        ctrl.observer = _FlippedSign(ctrl.observer)  # type: ignore[assignment]
-    plant = IdealPlant(robot, IdealPlantParams(disturbance="paper"), DT, Pose(0.0, -0.1, 0.0))
+    spec = registry.get("paper")
+    params = [
+        spec.params_cls(k2=0.0, switching="sat"),
+        spec.params_cls(k2=0.0, switching="sat", use_observer=False),
+        spec.params_cls(k2=0.0, switching="sat"),
+    ]
+    ctrl = spec.factory(params, [robot] * 3, DT)
+    ctrl.observer = _FlippedSign(ctrl.observer, np.array([1.0, 1.0, -1.0]))  # type: ignore[attr-defined]
+    plants = ScalarPlants(
+        [
+            IdealPlant(robot, IdealPlantParams(disturbance="paper"), DT, Pose(0.0, -0.1, 0.0))
+            for _ in range(3)
+        ]
+    )
     ref = make_reference(ReferenceParams(kind="circle", v=1.0, omega=0.5, ramp_time=1.0))
+    t = np.arange(8000) * DT
+    cols = ref.table(t)
     errs = []
     for k in range(8000):
-        meas = plant.measure()
-        r = ref.at(meas.t)
+        meas = plants.measure()
+        r = BatchRef(t[k], *(np.full(3, c[k]) for c in cols))
         if k == 0:
             ctrl.reset(meas, r)
         tau = ctrl.step(meas, r)
         if k * DT >= 4.0:
-            errs.append(math.hypot(r.x_r - meas.x, r.y_r - meas.y))
-        plant.apply(*tau)
-        plant.advance(DT)
-    return float(np.sqrt(np.mean(np.square(errs))))
+            errs.append(np.hypot(r.x_r - meas.x, r.y_r - meas.y))
+        plants.apply(*tau)
+        plants.advance(DT, np.ones(3, dtype=bool))
+    return np.sqrt(np.mean(np.square(errs), axis=0))
 
 
 def test_closed_loop_cancels_the_disturbance_instead_of_doubling_it() -> None:
-    cancel = _closed_loop_error("cancel")
-    none = _closed_loop_error("none")
-    flipped = _closed_loop_error("flipped")
+    cancel, none, flipped = _closed_loop_errors()
     # Without the observer the steady error is set by the disturbance over the loop gains;
     # the flipped sign doubles the disturbance (error about twice as large, the loop being
     # near-linear here); the correct sign removes it to well under a tenth.

@@ -17,9 +17,6 @@ from wmr_mj.types import INTERNAL_CHANNELS, Pose, RobotParams
 
 DT = 1e-3
 
-# Through the registry, not ``from wmr_mj.control.paper import ...``: importing a controller
-# module before the registry has loaded its built-ins hides the other built-ins
-# (registry.controllers() only loads them into an empty registry).
 PaperParams = registry.get("paper").params_cls
 PaperController = registry.get("paper").factory
 
@@ -64,7 +61,7 @@ def test_registry_has_the_papers_variants_with_their_own_defaults() -> None:
 def test_every_controller_runs_on_the_ideal_plant(name: str) -> None:
     robot = RobotParams(torque_limit=4.0)
     spec = registry.get(name)
-    ctrl = spec.factory(spec.params_cls(), robot, DT)
+    ctrl = spec.factory([spec.params_cls()], [robot], DT)
     assert ctrl.name == name
     plant = IdealPlant(robot, IdealPlantParams(slip_L=0.05, skid_amp=0.02, skid_freq=1.0), DT,
                        Pose(-0.2, -0.1, 0.1))  # fmt: skip
@@ -102,7 +99,7 @@ def test_bad_parameters_name_the_key(kwargs: dict, key: str) -> None:
 def test_observer_gain_too_large_for_the_control_period_is_refused() -> None:
     # l dt / m_hat must stay < 1 for every m_hat the projection can reach (~0.29 m_min)
     with pytest.raises(ParamError) as info:
-        PaperController(PaperParams(l1=2000.0), RobotParams(), 1e-3)
+        PaperController([PaperParams(l1=2000.0)], [RobotParams()], 1e-3)
     assert info.value.key == "l1"
 
 
@@ -114,7 +111,7 @@ def test_observer_is_fed_the_applied_torque_under_saturation() -> None:
     # part as a disturbance of tens of newtons.
     robot = RobotParams(torque_limit=1.0)
     params = PaperParams(use_adaptation=False)
-    ctrl = PaperController(params, robot, DT)
+    ctrl = PaperController([params], [robot], DT)
     plant = IdealPlant(robot, IdealPlantParams(disturbance="none"), DT, Pose(0.0, -0.5, 0.0))
     ref = make_reference(ReferenceParams(v=1.0, omega=0.5))
     out = _loop(ctrl, plant, ref, 3.0)

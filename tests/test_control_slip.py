@@ -9,7 +9,7 @@ import pytest
 
 from wmr_mj.control.slip import SlipEstimator, slip_printed, slip_robust
 from wmr_mj.kinematics import body_to_wheel
-from wmr_mj.types import Measurement
+from wmr_mj.types import BatchMeasurement, Measurement
 
 B, R = 0.45, 0.2
 
@@ -18,7 +18,7 @@ def _rates(v_L: float, v_R: float, s_L: float, s_R: float, u: float, theta: floa
     """Pose rates of the axle centre for wheel speeds, true slip and skid (model (6)/(10))."""
     g_L, g_R = (1 - s_L) * v_L, (1 - s_R) * v_R
     v, omega = 0.5 * (g_L + g_R), (g_R - g_L) / (2 * B)
-    c, s = math.cos(theta), math.sin(theta)
+    c, s = np.cos(theta), np.sin(theta)
     return v * c - u * s, v * s + u * c, omega
 
 
@@ -46,16 +46,18 @@ def test_both_forms_recover_the_true_slip_without_skid() -> None:
 def test_printed_form_fails_with_lateral_skid_near_cos_theta_zero() -> None:
     # A 5 cm/s skid (1 % of a 4 m/s reference) enters (11) as -u tan(theta) / v_L: at 1 degree
     # from theta = pi/2 that is an error of order 1 while the robust form stays exact.
+    # Both headings as one batch of two members, as the batched loop evaluates the formulas.
     s_L, s_R, u = 0.05, 0.03, 0.05
     v_L, v_R = body_to_wheel(4.0, 3.0, b=B, s_L=s_L, s_R=s_R)
-    for theta in (0.5 * math.pi - math.radians(1.0), -0.5 * math.pi + math.radians(0.5)):
-        xdot, ydot, yaw = _rates(v_L, v_R, s_L, s_R, u, theta)
-        robust = slip_robust(xdot, ydot, theta, yaw, v_L, v_R, b=B)
-        printed = slip_printed(xdot, theta, yaw, v_L, v_R, b=B)
-        assert robust == pytest.approx((s_L, s_R), abs=1e-9)
-        predicted_err = u * math.tan(theta) / np.array([v_L, v_R])
-        np.testing.assert_allclose(np.array(printed) - (s_L, s_R), predicted_err, rtol=1e-6)
-        assert min(abs(printed[0] - s_L), abs(printed[1] - s_R)) > 0.3
+    theta = np.array([0.5 * math.pi - math.radians(1.0), -0.5 * math.pi + math.radians(0.5)])
+    v_L, v_R = np.full(2, v_L), np.full(2, v_R)
+    xdot, ydot, yaw = _rates(v_L, v_R, s_L, s_R, u, theta)
+    robust = np.array(slip_robust(xdot, ydot, theta, yaw, v_L, v_R, b=B))
+    printed = np.array(slip_printed(xdot, theta, yaw, v_L, v_R, b=B))
+    np.testing.assert_allclose(robust, [[s_L, s_L], [s_R, s_R]], atol=1e-9)
+    predicted_err = u * np.tan(theta) / np.array([v_L, v_R])
+    np.testing.assert_allclose(printed - [[s_L], [s_R]], predicted_err, rtol=1e-6)
+    assert np.all(np.minimum(abs(printed[0] - s_L), abs(printed[1] - s_R)) > 0.3)
 
 
 def test_printed_form_amplifies_velocity_noise_by_one_over_cos_theta() -> None:
@@ -73,7 +75,7 @@ def test_printed_form_amplifies_velocity_noise_by_one_over_cos_theta() -> None:
     assert abs(printed[0]) > 5.0  # at 1e-4 rad from pi/2 the printed estimate is meaningless
 
 
-def _estimator(method: str = "robust", **kw: float) -> SlipEstimator:
+def _estimator(method: str | list[str] = "robust", **kw: float) -> SlipEstimator:
     args = {"r": R, "b": B, "dt": 1e-3, "min_speed": 0.05, "bound": 0.5, "filter_tau": 0.0,
             "rate_limit": 0.0} | kw  # fmt: skip
     return SlipEstimator(method, **args)  # type: ignore[arg-type]
@@ -85,12 +87,19 @@ def test_estimator_on_a_circle_with_skid_printed_spikes_robust_follows() -> None
     # the robust one equals the truth to rounding over the whole lap.
     s_L, s_R, u = 0.05, 0.03, 0.05
     v_L, v_R = body_to_wheel(4.0, 3.0, b=B, s_L=s_L, s_R=s_R)
-    robust, printed = _estimator("robust"), _estimator("printed")
+    # one estimator running both forms, member 0 robust and member 1 printed
+    both = _estimator(["robust", "printed"])  # type: ignore[arg-type]
     err_robust, err_printed = [], []
+    two = np.ones(2)
     for theta in np.linspace(0, 2 * math.pi, 20001):
-        m = _meas(theta, *_rates(v_L, v_R, s_L, s_R, u, theta), v_L, v_R)
-        err_robust.append(np.max(np.abs(np.array(robust.update(m)) - (s_L, s_R))))
-        err_printed.append(np.max(np.abs(np.array(printed.update(m)) - (s_L, s_R))))
+        xdot, ydot, yaw = _rates(v_L, v_R, s_L, s_R, u, theta)
+        m = BatchMeasurement(
+            0.0, 0 * two, 0 * two, theta * two, xdot * two, ydot * two, yaw * two, 0 * two,
+            0 * two, v_L / R * two, v_R / R * two,
+        )  # fmt: skip
+        est = np.abs(np.array(both.update(m)) - [[s_L], [s_R]]).max(axis=0)
+        err_robust.append(est[0])
+        err_printed.append(est[1])
     assert max(err_robust) < 1e-9
     assert max(err_printed) > 0.4  # reached the +-0.5 bound
     assert np.mean(np.array(err_printed) > 0.01) > 0.05  # and is off for a good part of a lap

@@ -8,10 +8,15 @@ import numpy as np
 import pytest
 
 import wmr_mj
-from wmr_mj.control.paper_tc import PaperTCController, PaperTCParams, TractionGuard
+from wmr_mj.control.traction import PaperTCParams, TractionGuard, paper_tc
 from wmr_mj.types import Measurement, RefSample, RobotParams
 
 DT = 0.002
+
+
+def controller(params, robot=None):
+    """A ``paper_tc`` controller for one member (the loop hands it floats)."""
+    return paper_tc([params], [robot or RobotParams()], DT)
 
 
 def guard(**kw):
@@ -81,13 +86,13 @@ def test_spin_must_persist_for_spin_confirm_before_it_counts():
 
 
 def test_lateral_skid_distrusts_both_wheels():
-    c = PaperTCController(PaperTCParams(hold_time=0.0, blend_rate=1e9), RobotParams(), DT)
+    c = controller(PaperTCParams(hold_time=0.0, blend_rate=1e9))
     ref = RefSample(0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0)
     c.reset(_meas(5.0, 5.0, 0.95), ref)
     rolling = Measurement(0.0, 0.0, 0.0, 0.0, 0.95, 0.04, 0.0, 0.0, 0.0, 5.0, 5.0)
     skidding = Measurement(0.0, 0.0, 0.0, 0.0, 0.95, 0.2, 0.0, 0.0, 0.0, 5.0, 5.0)
-    assert c._feedback_slip(0.05, 0.05, rolling) == (0.05, 0.05)  # u/v = 0.042 < 0.05
-    assert c._feedback_slip(0.05, 0.05, skidding) == (0.0, 0.0)  # u/v = 0.21
+    assert c.feedback.feedback_slip(0.05, 0.05, rolling) == (0.05, 0.05)  # u/v = 0.042 < 0.05
+    assert c.feedback.feedback_slip(0.05, 0.05, skidding) == (0.0, 0.0)  # u/v = 0.21
 
 
 def test_locked_wheel_on_moving_hub_counts_as_spinning():
@@ -104,7 +109,7 @@ def _meas(psi_L, psi_R, v_fwd):
 
 def test_slip_estimate_is_bounded_and_rate_limited():
     robot = RobotParams()
-    c = PaperTCController(PaperTCParams(), robot, DT)
+    c = controller(PaperTCParams(), robot)
     ref = RefSample(0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0)
     c.reset(_meas(5.0, 5.0, 1.0), ref)
     # wheels at 2 m/s surface speed, hub at 0.8 m/s: true slip 0.6
@@ -120,24 +125,58 @@ def test_slip_estimate_is_bounded_and_rate_limited():
 
 def test_spinning_wheel_falls_back_to_encoder_feedback():
     robot = RobotParams()
-    c = PaperTCController(PaperTCParams(), robot, DT)
+    c = controller(PaperTCParams(), robot)
     ref = RefSample(0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0)
     c.reset(_meas(5.0, 5.0, 1.0), ref)
     for _ in range(10):  # 20 ms > spin_confirm
         c.step(_meas(10.0, 10.0, 1.0), ref)  # spinning: slip 0.5
-    assert c._feedback_slip(0.2, 0.2, _meas(10.0, 10.0, 1.0)) == (0.0, 0.0)
-    assert c._feedback_slip(0.1, 0.1, _meas(10.0, 10.0, 1.0)) == (0.0, 0.0)
+    assert c.feedback.feedback_slip(0.2, 0.2, _meas(10.0, 10.0, 1.0)) == (0.0, 0.0)
+    assert c.feedback.feedback_slip(0.1, 0.1, _meas(10.0, 10.0, 1.0)) == (0.0, 0.0)
 
 
 def test_compensation_kept_under_moderate_slip():
     robot = RobotParams()
-    c = PaperTCController(PaperTCParams(hold_time=0.0, blend_rate=2.0), robot, DT)
+    c = controller(PaperTCParams(hold_time=0.0, blend_rate=2.0), robot)
     ref = RefSample(0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0)
     c.reset(_meas(5.0, 5.0, 0.95), ref)
-    used = [c._feedback_slip(0.05, 0.05, _meas(5.0, 5.0, 0.95))[0] for _ in range(30)]
+    used = [c.feedback.feedback_slip(0.05, 0.05, _meas(5.0, 5.0, 0.95))[0] for _ in range(30)]
     # 5 % slip is trusted; the used slip slews there at 2 /s (0.004 a period), then stays
     np.testing.assert_allclose(used[:12], 0.004 * np.arange(1, 13))
     assert used[-1] == 0.05
+
+
+def test_guard_on_a_batch_matches_each_member_alone():
+    # Two members with different thresholds, hold times and back-offs in one guard: each
+    # follows the same states, bit for bit, as a guard of its own.
+    kws = [
+        {"spin_confirm": 0.0, "hold_time": 0.01, "backoff": 0.5},
+        {"spin_confirm": 0.004, "hold_time": 0.0, "backoff": 0.9, "spin_threshold": 0.3},
+    ]
+    alone = [TractionGuard(PaperTCParams(**kw), 4.0, DT, 0.05) for kw in kws]
+    both = TractionGuard([PaperTCParams(**kw) for kw in kws], np.array([4.0, 4.0]), DT, 0.05)
+    rng = np.random.default_rng(3)
+    for _ in range(300):
+        v_wheel = rng.uniform(-1.0, 2.0, 2)
+        v_ground = v_wheel * rng.uniform(0.4, 1.1, 2)
+        tau = rng.uniform(-4.0, 4.0, 2)
+        for wheel in (0, 1):
+            got = both.observe(wheel, v_wheel, v_ground)
+            lim = both.limit(wheel, tau)
+            for i, g in enumerate(alone):
+                assert got[i] == g.observe(wheel, float(v_wheel[i]), float(v_ground[i]))
+                assert lim[i] == g.limit(wheel, float(tau[i]))
+                assert both.cap[wheel][i] == g.cap[wheel]
+
+
+def test_compensate_slip_false_is_honoured_and_keeps_the_cap():
+    c = controller(PaperTCParams(compensate_slip=False, hold_time=0.0, blend_rate=1e9))
+    ref = RefSample(0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0)
+    c.reset(_meas(5.0, 5.0, 0.95), ref)
+    assert c.feedback.feedback_slip(0.05, 0.05, _meas(5.0, 5.0, 0.95)) == (0.0, 0.0)
+    on = controller(PaperTCParams(hold_time=0.0, blend_rate=1e9))
+    on.reset(_meas(5.0, 5.0, 0.95), ref)
+    assert on.feedback.feedback_slip(0.05, 0.05, _meas(5.0, 5.0, 0.95)) == (0.05, 0.05)
+    assert c.limiter is c.feedback  # the traction cap still limits the torques
 
 
 @pytest.mark.parametrize("mu", [0.2, 0.3])

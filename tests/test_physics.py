@@ -38,7 +38,7 @@ def drive(
 ) -> tuple[MujocoPlant, dict[str, np.ndarray]]:
     """Run the open-loop controller; return the plant and per-period truth channels."""
     plant = MujocoPlant(robot, terrain, params, 1e-3, initial)
-    ctrl = OpenLoop(OpenLoopParams(tau_L, tau_R), robot, DT)
+    ctrl = OpenLoop([OpenLoopParams(tau_L, tau_R)], [robot], DT)
     names = ("v", "omega", "skid_u", "slip_L", "slip_R", "normal_L", "normal_R", "theta")
     rows = []
     for _ in range(round(duration / DT)):

@@ -31,24 +31,7 @@ def test_bundled_scenarios_exist():
     assert expected <= names, expected - names
 
 
-@pytest.mark.parametrize("scenario", bundled_names())
-@pytest.mark.parametrize("controller", CONTROLLERS)
-def test_every_scenario_and_controller_runs_without_nan(scenario, controller):
-    # 0.6 s covers the start, a few hundred control periods and any patch at the start.
-    s = wmr_mj.load_scenario(scenario, {"duration": 0.6, "eval_window": [0.0, 0.6]})
-    run = wmr_mj.simulate(s, controller)
-    n = len(run.trace["t"])
-    assert all(len(a) == n for a in run.trace.values())
-    assert set(run.trace) == set(CHANNELS)
-    assert set(run.metrics) == set(wmr_mj.metrics.METRIC_NAMES)
-    assert not run.metrics["diverged"], run.diverged_reason
-    assert n == round(0.6 / s.plant.control_dt)
-    for c in TRUTH_AND_COMMANDS:
-        assert np.all(np.isfinite(run.trace[c])), f"{scenario}/{controller}: NaN in {c}"
-    # A controller that reports an internal reports it at every sample.
-    for c in wmr_mj.sim.INTERNAL_CHANNELS:
-        a = run.trace[c]
-        assert np.all(np.isfinite(a)) or np.all(np.isnan(a)), f"{c} partly NaN"
+# Every scenario with every controller: tests/test_batch.py (alone and in one batch).
 
 
 @pytest.mark.parametrize("scenario", ["noisy_circle", "wet_patch"])

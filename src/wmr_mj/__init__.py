@@ -5,6 +5,7 @@ Public API::
     import wmr_mj
     scenario = wmr_mj.load_scenario("wet_patch", overrides={"terrain.mu": 0.3})
     run = wmr_mj.simulate(scenario, controller="paper")
+    runs = wmr_mj.simulate_batch([scenario, other], controller="paper")
     run.trace["x"], run.metrics["rms_position_error_m"]
     wmr_mj.write_recording("wet.rrd", [run])
 
@@ -23,8 +24,9 @@ from .errors import InputError, ParamError, WmrError
 
 if TYPE_CHECKING:
     from .control.registry import controllers
+    from .control.registry import register as register_controller
     from .scenario import Scenario, load_scenario
-    from .sim import CHANNELS, Run, simulate
+    from .sim import CHANNELS, Run, simulate, simulate_batch
 
 __version__ = "0.1.0"
 
@@ -32,16 +34,22 @@ _LAZY = {
     "CHANNELS": "sim",
     "Run": "sim",
     "simulate": "sim",
+    "simulate_batch": "sim",
     "Scenario": "scenario",
     "load_scenario": "scenario",
     "controllers": "control.registry",
 }
 """Public name -> the module (under this package) that defines it."""
 
+_LAZY["register_controller"] = "control.registry"
+_RENAMED = {"register_controller": "register"}
+"""Public names defined under another name in their module."""
+
 
 def __getattr__(name: str) -> Any:
     if name in _LAZY:
-        value = getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
+        module = importlib.import_module(f".{_LAZY[name]}", __name__)
+        value = getattr(module, _RENAMED.get(name, name))
         globals()[name] = value
         return value
     if importlib.util.find_spec(f"{__name__}.{name}") is not None:  # a submodule: wmr_mj.sim
@@ -65,6 +73,8 @@ __all__ = [
     "WmrError",
     "controllers",
     "load_scenario",
+    "register_controller",
     "simulate",
+    "simulate_batch",
     "write_recording",
 ]

@@ -6,8 +6,8 @@ inverse, the tracking error (13), its dynamics (14), and angle wrapping to (-pi,
 Public functions take and return wheel quantities by name (``_L`` / ``_R`` keywords and
 ``(left, right)`` tuples). The paper orders torque vectors right first, ``tau = (tau_R,
 tau_L)``; that order appears only inside :func:`bbar_matrix`, which exists for tests and
-documentation. The per-step functions are plain float maths (no numpy), because they run
-at every control period.
+documentation. The per-step functions take floats (one robot) or (B,) arrays (a batch)
+alike, through :mod:`wmr_mj.ops`, with the same bits either way.
 
 Conventions: ``v`` forward velocity of the axle centre (m/s), ``omega`` yaw rate (rad/s,
 counter-clockwise positive, so the right wheel faster turns left), ``v_L = r psi_L`` and
@@ -17,14 +17,13 @@ counter-clockwise positive, so the right wheel faster turns left), ``v_L = r psi
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
-TWO_PI = 2.0 * math.pi
+from . import ops
+from .ops import Value
 
 
-def wrap_angle(angle: float) -> float:
+def wrap_angle(angle: Value) -> Value:
     """Wrap an angle to the half-open interval (-pi, pi].
 
     Args:
@@ -34,15 +33,12 @@ def wrap_angle(angle: float) -> float:
         The equivalent angle in (-pi, pi], rad. ``pi`` stays ``pi``; ``-pi`` maps to ``pi``.
 
     """
-    wrapped = math.remainder(angle, TWO_PI)  # in [-pi, pi], exact
-    if wrapped <= -math.pi:
-        wrapped += TWO_PI
-    return wrapped
+    return ops.wrap_angle(angle)
 
 
 def wheel_to_body(
-    v_L: float, v_R: float, *, b: float, s_L: float = 0.0, s_R: float = 0.0
-) -> tuple[float, float]:
+    v_L: Value, v_R: Value, *, b: Value, s_L: Value = 0.0, s_R: Value = 0.0
+) -> tuple[Value, Value]:
     """Eq. (10): body velocity ``z = A(s) (v_L, v_R)`` from wheel surface speeds.
 
     Args:
@@ -62,8 +58,8 @@ def wheel_to_body(
 
 
 def body_to_wheel(
-    v: float, omega: float, *, b: float, s_L: float = 0.0, s_R: float = 0.0
-) -> tuple[float, float]:
+    v: Value, omega: Value, *, b: Value, s_L: Value = 0.0, s_R: Value = 0.0
+) -> tuple[Value, Value]:
     """Eq. (12): wheel surface speeds ``(v_L, v_R) = A(s)^-1 (v, omega)``.
 
     Args:
@@ -110,7 +106,7 @@ def slip_matrix_inv(s_L: float, s_R: float, b: float) -> np.ndarray:
     return np.array([[1.0 / (1.0 - s_L), -b / (1.0 - s_L)], [1.0 / (1.0 - s_R), b / (1.0 - s_R)]])
 
 
-def torques_to_wrench(tau_L: float, tau_R: float, *, r: float, b: float) -> tuple[float, float]:
+def torques_to_wrench(tau_L: Value, tau_R: Value, *, r: Value, b: Value) -> tuple[Value, Value]:
     """Eq. (19)'s ``Bbar tau``: the generalised force on ``z = (v, omega)``.
 
     Args:
@@ -126,7 +122,7 @@ def torques_to_wrench(tau_L: float, tau_R: float, *, r: float, b: float) -> tupl
     return (tau_R + tau_L) / r, b * (tau_R - tau_L) / r
 
 
-def wrench_to_torques(F: float, M: float, *, r: float, b: float) -> tuple[float, float]:
+def wrench_to_torques(F: Value, M: Value, *, r: Value, b: Value) -> tuple[Value, Value]:
     """``Bbar^-1``: the wheel torques that produce a forward force and a yaw moment.
 
     Args:
@@ -173,8 +169,8 @@ def bbar_matrix_inv(r: float, b: float) -> np.ndarray:
 
 
 def tracking_error(
-    x: float, y: float, theta: float, x_r: float, y_r: float, theta_r: float
-) -> tuple[float, float, float]:
+    x: Value, y: Value, theta: Value, x_r: Value, y_r: Value, theta_r: Value
+) -> tuple[Value, Value, Value]:
     """Eq. (13): the reference pose's offset in the robot's body frame.
 
     Args:
@@ -192,20 +188,20 @@ def tracking_error(
     """
     dx = x_r - x
     dy = y_r - y
-    c = math.cos(theta)
-    s = math.sin(theta)
+    c = ops.cos(theta)
+    s = ops.sin(theta)
     return c * dx + s * dy, -s * dx + c * dy, wrap_angle(theta_r - theta)
 
 
 def error_rates(
-    e_x: float,
-    e_y: float,
-    e_theta: float,
-    v: float,
-    omega: float,
-    v_r: float,
-    omega_r: float,
-) -> tuple[float, float, float]:
+    e_x: Value,
+    e_y: Value,
+    e_theta: Value,
+    v: Value,
+    omega: Value,
+    v_r: Value,
+    omega_r: Value,
+) -> tuple[Value, Value, Value]:
     """Eq. (14): time derivative of the tracking error for the no-skid kinematics (7).
 
     Args:
@@ -222,7 +218,7 @@ def error_rates(
 
     """
     return (
-        omega * e_y + v_r * math.cos(e_theta) - v,
-        -omega * e_x + v_r * math.sin(e_theta),
+        omega * e_y + v_r * ops.cos(e_theta) - v,
+        -omega * e_x + v_r * ops.sin(e_theta),
         omega_r - omega,
     )

@@ -21,16 +21,21 @@ accurate and keeps ``.at()`` cheap (a bisection and a cubic).
 
 ``theta_r`` is continuous (not wrapped): it is the integral of ``omega_r``, like the
 plants' heading; the tracking error (13) wraps the difference.
+
+Every formula is evaluated over an array of times at once (:meth:`Reference.table`): the
+loop computes a run's whole reference on its time grid before the first period.
 """
 
 from __future__ import annotations
 
-import bisect
 import itertools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
+import numpy as np
+
+from . import ops
 from .errors import require
 from .types import RefSample
 
@@ -115,35 +120,45 @@ def _finite(value: object) -> bool:
 
 
 # ---------------------------------------------------------------------------- helpers
+#
+# Every helper maps a float64 array of times (or progress) to arrays of the same shape.
+
+Columns = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+"""``(x_r, y_r, theta_r, v_r, omega_r, dv_r, domega_r)``, each shaped like the times."""
+
+REF_FIELDS = ("x_r", "y_r", "theta_r", "v_r", "omega_r", "dv_r", "domega_r")
 
 
-def _smoothstep(t: float, T: float) -> tuple[float, float, float]:
+def _smoothstep(t: np.ndarray, T: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Smoothstep ramp over [0, T]: ``(sigma, dsigma/dt, int_0^t sigma)``."""
-    if t <= 0.0:
-        return 0.0, 0.0, 0.0
-    if t >= T:
-        return 1.0, 0.0, t - 0.5 * T
     tau = t / T
     tau2 = tau * tau
-    return tau2 * (3.0 - 2.0 * tau), 6.0 * tau * (1.0 - tau) / T, T * tau2 * tau * (1.0 - 0.5 * tau)
+    before, after = t <= 0.0, t >= T
+    sig = np.where(before, 0.0, np.where(after, 1.0, tau2 * (3.0 - 2.0 * tau)))
+    dsig = np.where(before | after, 0.0, 6.0 * tau * (1.0 - tau) / T)
+    integral = np.where(
+        before, 0.0, np.where(after, t - 0.5 * T, T * tau2 * tau * (1.0 - 0.5 * tau))
+    )
+    return sig, dsig, integral
 
 
-def _sinc(a: float) -> float:
-    if abs(a) < 1e-4:
-        return 1.0 - a * a / 6.0
-    return math.sin(a) / a
+def _sinc(a: np.ndarray) -> np.ndarray:
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(np.abs(a) < 1e-4, 1.0 - a * a / 6.0, np.sin(a) / a)
 
 
-def _arc(x0: float, y0: float, th0: float, v: float, w: float, s: float) -> tuple[float, ...]:
+def _arc(
+    x0: ops.Value, y0: ops.Value, th0: ops.Value, v: ops.Value, w: ops.Value, s: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Closed-form unicycle pose after time ``s`` at constant ``(v, w)``, stable at ``w = 0``."""
     half = 0.5 * w * s
     dist = v * s * _sinc(half)
     mid = th0 + half
-    return x0 + dist * math.cos(mid), y0 + dist * math.sin(mid), th0 + w * s
+    return x0 + dist * np.cos(mid), y0 + dist * np.sin(mid), th0 + w * s
 
 
 # (x, y, theta, V, W, dV/dphi, dW/dphi) of an un-ramped path at progress phi
-PathFn = Callable[[float], tuple[float, float, float, float, float, float, float]]
+PathFn = Callable[[np.ndarray], Columns]
 
 
 def _circle_path(p: ReferenceParams) -> PathFn:
@@ -151,9 +166,10 @@ def _circle_path(p: ReferenceParams) -> PathFn:
     w = 0.0 if p.kind == "line" else p.omega
     x0, y0, th0 = p.x0, p.y0, p.theta0
 
-    def path(phi: float) -> tuple[float, float, float, float, float, float, float]:
+    def path(phi: np.ndarray) -> Columns:
         x, y, th = _arc(x0, y0, th0, v, w, phi)
-        return x, y, th, v, w, 0.0, 0.0
+        const = np.full_like(phi, 1.0)
+        return x, y, th, v * const, w * const, 0.0 * const, 0.0 * const
 
     return path
 
@@ -167,31 +183,30 @@ def _figure_eight_path(p: ReferenceParams) -> PathFn:
     ca, sa = math.cos(alpha), math.sin(alpha)
     x0, y0 = p.x0, p.y0
 
-    def path(phi: float) -> tuple[float, float, float, float, float, float, float]:
-        s1, c1 = math.sin(W * phi), math.cos(W * phi)
-        s2, c2 = math.sin(2.0 * W * phi), math.cos(2.0 * W * phi)
+    def path(phi: np.ndarray) -> Columns:
+        s1, c1 = np.sin(W * phi), np.cos(W * phi)
+        s2, c2 = np.sin(2.0 * W * phi), np.cos(2.0 * W * phi)
         px, py = a * s1, 0.5 * a * s2
         d1x, d1y = a * W * c1, a * W * c2
         d2x, d2y = -a * W * W * s1, -2.0 * a * W * W * s2
         d3x, d3y = -a * W**3 * c1, -4.0 * a * W**3 * c2
         V2 = d1x * d1x + d1y * d1y
-        V = math.sqrt(V2)
+        V = np.sqrt(V2)
         cross = d1x * d2y - d1y * d2x
         dot = d1x * d2x + d1y * d2y
         Wr = cross / V2
         dV = dot / V
         dcross = d1x * d3y - d1y * d3x  # d/dphi of cross (the d2 x d2 term vanishes)
         dW = (dcross * V2 - cross * 2.0 * dot) / (V2 * V2)
-        heading = -0.5 * math.pi + _wrap_pm_pi(math.atan2(d1y, d1x) + 0.5 * math.pi)
+        # libm's atan2, element by element: numpy's differs from it in the last bit for ~8 %
+        # of arguments, and this keeps the references (and runs) of before the batched loop
+        angle = np.fromiter(map(math.atan2, d1y.tolist(), d1x.tolist()), np.float64, d1y.size)
+        heading = -0.5 * math.pi + ops.remainder_2pi(angle.reshape(d1y.shape) + 0.5 * math.pi)
         x = x0 + ca * px - sa * py
         y = y0 + sa * px + ca * py
         return x, y, alpha + heading, V, Wr, dV, dW
 
     return path
-
-
-def _wrap_pm_pi(a: float) -> float:
-    return math.remainder(a, 2.0 * math.pi)
 
 
 class Reference:
@@ -205,17 +220,28 @@ class Reference:
     def __init__(self, params: ReferenceParams) -> None:
         self.params = params
         if params.kind == "profile":
-            self._at: Callable[[float], RefSample] = _Profile(params).at
+            self._table: Callable[[np.ndarray], Columns] = _Profile(params).table
         else:
             if params.kind == "figure_eight":
                 path = _figure_eight_path(params)
             else:
                 path = _circle_path(params)
-            self._at = _warped(path, params.ramp_time)
+            self._table = _warped(path, params.ramp_time)
+
+    def table(self, t: np.ndarray) -> Columns:
+        """The reference at every time of ``t`` (s, a float64 array).
+
+        Returns:
+            ``(x_r, y_r, theta_r, v_r, omega_r, dv_r, domega_r)``, each shaped like ``t``:
+            pose (m, rad), velocities (m/s, rad/s) and their derivatives (m/s^2, rad/s^2).
+        """
+        t = np.asarray(t, dtype=np.float64)
+        return self._table(t)
 
     def at(self, t: float) -> RefSample:
         """Return the reference at time ``t`` (s): pose, velocities and their derivatives."""
-        return self._at(t)
+        cols = self._table(np.array([float(t)]))
+        return RefSample(float(t), *(float(c[0]) for c in cols))
 
 
 def make_reference(params: ReferenceParams) -> Reference:
@@ -223,25 +249,33 @@ def make_reference(params: ReferenceParams) -> Reference:
     return Reference(params)
 
 
-def _warped(path: PathFn, T: float) -> Callable[[float], RefSample]:
+def _warped(path: PathFn, T: float) -> Callable[[np.ndarray], Columns]:
     if T == 0.0:
 
-        def at_step(t: float) -> RefSample:
-            if t < 0.0:  # at rest before the paper's step at t = 0
-                x, y, th, _, _, _, _ = path(0.0)
-                return RefSample(t, x, y, th, 0.0, 0.0, 0.0, 0.0)
-            x, y, th, V, W, dV, dW = path(t)
-            return RefSample(t, x, y, th, V, W, dV, dW)
+        def table_step(t: np.ndarray) -> Columns:
+            # at rest before the paper's step at t = 0
+            x, y, th, V, W, dV, dW = path(np.where(t < 0.0, 0.0, t))
+            moving = t >= 0.0
+            zero = np.zeros_like(t)
+            return (
+                x,
+                y,
+                th,
+                np.where(moving, V, zero),
+                np.where(moving, W, zero),
+                np.where(moving, dV, zero),
+                np.where(moving, dW, zero),
+            )
 
-        return at_step
+        return table_step
 
-    def at_ramp(t: float) -> RefSample:
+    def table_ramp(t: np.ndarray) -> Columns:
         sig, dsig, phi = _smoothstep(t, T)
         x, y, th, V, W, dV, dW = path(phi)
         sig2 = sig * sig
-        return RefSample(t, x, y, th, sig * V, sig * W, dsig * V + sig2 * dV, dsig * W + sig2 * dW)
+        return x, y, th, sig * V, sig * W, dsig * V + sig2 * dV, dsig * W + sig2 * dW
 
-    return at_ramp
+    return table_ramp
 
 
 class _Profile:
@@ -250,7 +284,7 @@ class _Profile:
     def __init__(self, p: ReferenceParams) -> None:
         T = p.ramp_time
         self._T = T
-        # Pieces: (t0, kind, data); kind "hold" = constant (v, w) from pose, "blend" = table.
+        # Pieces: (kind, data); kind "hold" = constant (v, w) from pose, "blend" = table.
         self._starts: list[float] = []
         self._pieces: list[tuple[str, tuple]] = []
         x, y, th = p.x0, p.y0, p.theta0
@@ -262,12 +296,14 @@ class _Profile:
                 self._pieces.append(("hold", (-math.inf, x, y, th, 0.0, 0.0)))
             else:
                 hold = self._pieces[-1][1]
-                x, y, th = _arc(hold[1], hold[2], hold[3], v_prev, w_prev, t0 - t_prev)
+                pose = _arc(hold[1], hold[2], hold[3], v_prev, w_prev, np.array([t0 - t_prev]))
+                x, y, th = (float(c[0]) for c in pose)
             if T > 0.0:
                 table = _blend_table(t0, T, x, y, th, v_prev, w_prev, v_new, w_new)
                 self._starts.append(t0)
                 self._pieces.append(("blend", table))
-                x, y, th = table[-1][-1][1:4]
+                rows = table[-1]
+                x, y, th = float(rows[-1, 1]), float(rows[-1, 2]), float(rows[-1, 3])
                 t_hold = t0 + T
             else:
                 t_hold = t0
@@ -275,25 +311,36 @@ class _Profile:
             self._pieces.append(("hold", (t_hold, x, y, th, v_new, w_new)))
             v_prev, w_prev, t_prev = v_new, w_new, t_hold
 
-    def at(self, t: float) -> RefSample:
-        i = bisect.bisect_right(self._starts, t) - 1
-        kind, data = self._pieces[max(i, 0)]
-        if kind == "hold":
-            t0, x0, y0, th0, v, w = data
-            if t0 == -math.inf:
-                return RefSample(t, x0, y0, th0, 0.0, 0.0, 0.0, 0.0)
-            x, y, th = _arc(x0, y0, th0, v, w, t - t0)
-            return RefSample(t, x, y, th, v, w, 0.0, 0.0)
-        return _blend_at(data, t)
+    def table(self, t: np.ndarray) -> Columns:
+        piece = np.maximum(np.searchsorted(self._starts, t, side="right") - 1, 0)
+        out = [np.zeros_like(t) for _ in REF_FIELDS]
+        for i, (kind, data) in enumerate(self._pieces):
+            mask = piece == i
+            if not mask.any():
+                continue
+            ti = t[mask]
+            if kind == "blend":
+                cols: tuple[np.ndarray, ...] = _blend_at(data, ti)
+            else:
+                t0, x0, y0, th0, v, w = data
+                if t0 == -math.inf:
+                    one = np.ones_like(ti)
+                    cols = (x0 * one, y0 * one, th0 * one, 0 * one, 0 * one, 0 * one, 0 * one)
+                else:
+                    x, y, th = _arc(x0, y0, th0, v, w, ti - t0)
+                    one = np.ones_like(ti)
+                    cols = (x, y, th, v * one, w * one, 0.0 * one, 0.0 * one)
+            for o, c in zip(out, cols, strict=True):
+                o[mask] = c
+        return tuple(out)  # type: ignore[return-value]
 
 
 # A blend table: (t0, T, v_a, w_a, dv, dw, th0, h, rows) with rows[k] = (t, x, y, th, v).
 def _blend_cmd(
-    t: float, t0: float, T: float, va: float, wa: float, dv: float, dw: float, th0: float
-) -> tuple[float, float, float, float, float]:
+    t: np.ndarray, t0: float, T: float, va: float, wa: float, dv: float, dw: float, th0: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Blend commands at ``t``: ``(v, w, theta, dv/dt, dw/dt)``."""
-    tau = (t - t0) / T
-    tau = min(max(tau, 0.0), 1.0)
+    tau = ops.clip((t - t0) / T, 0.0, 1.0)
     tau2 = tau * tau
     sig = tau2 * (3.0 - 2.0 * tau)
     dsig = 6.0 * tau * (1.0 - tau) / T
@@ -308,33 +355,34 @@ def _blend_table(
     n = max(1, math.ceil(T / _MAX_TABLE_STEP))
     h = T / n
     dv, dw = vb - va, wb - wa
-    rows = [(t0, x, y, th, va)]
-    for k in range(n):
-        ta = t0 + k * h
-        tm, tb = ta + 0.5 * h, ta + h
-        fa = _blend_cmd(ta, t0, T, va, wa, dv, dw, th)
-        fm = _blend_cmd(tm, t0, T, va, wa, dv, dw, th)
-        fb = _blend_cmd(tb, t0, T, va, wa, dv, dw, th)
-        x += (
-            h
-            / 6.0
-            * (fa[0] * math.cos(fa[2]) + 4.0 * fm[0] * math.cos(fm[2]) + fb[0] * math.cos(fb[2]))
-        )
-        y += (
-            h
-            / 6.0
-            * (fa[0] * math.sin(fa[2]) + 4.0 * fm[0] * math.sin(fm[2]) + fb[0] * math.sin(fb[2]))
-        )
-        rows.append((tb, x, y, fb[2], fb[0]))
+    ta = t0 + np.arange(n) * h
+    fa = _blend_cmd(ta, t0, T, va, wa, dv, dw, th)
+    fm = _blend_cmd(ta + 0.5 * h, t0, T, va, wa, dv, dw, th)
+    fb = _blend_cmd(ta + h, t0, T, va, wa, dv, dw, th)
+    # composite Simpson, accumulated in order (a running sum, as the pose integrates)
+    dx = h / 6.0 * (fa[0] * np.cos(fa[2]) + 4.0 * fm[0] * np.cos(fm[2]) + fb[0] * np.cos(fb[2]))
+    dy = h / 6.0 * (fa[0] * np.sin(fa[2]) + 4.0 * fm[0] * np.sin(fm[2]) + fb[0] * np.sin(fb[2]))
+    xs = np.empty(n + 1)
+    ys = np.empty(n + 1)
+    xs[0], ys[0] = x, y
+    xs[1:] = dx
+    ys[1:] = dy
+    xs = np.cumsum(xs)
+    ys = np.cumsum(ys)
+    rows = np.empty((n + 1, 5))
+    rows[:, 0] = np.concatenate(([t0], ta + h))
+    rows[:, 1], rows[:, 2] = xs, ys
+    rows[:, 3] = np.concatenate(([th], fb[2]))
+    rows[:, 4] = np.concatenate(([va], fb[0]))
     return (t0, T, va, wa, dv, dw, th, h, rows)
 
 
-def _blend_at(table: tuple, t: float) -> RefSample:
+def _blend_at(table: tuple, t: np.ndarray) -> Columns:
     t0, T, va, wa, dv, dw, th0, h, rows = table
     v, w, th, dvdt, dwdt = _blend_cmd(t, t0, T, va, wa, dv, dw, th0)
-    k = min(int((t - t0) / h), len(rows) - 2)
-    ta, xa, ya, tha, vaa = rows[k]
-    _, xb, yb, thb, vbb = rows[k + 1]
+    k = np.minimum(((t - t0) / h).astype(np.int64), len(rows) - 2)
+    ta, xa, ya, tha, vaa = rows[k].T
+    _, xb, yb, thb, vbb = rows[k + 1].T
     s = (t - ta) / h
     # cubic Hermite basis on [0, 1]
     s2 = s * s
@@ -343,6 +391,6 @@ def _blend_at(table: tuple, t: float) -> RefSample:
     h10 = s3 - 2 * s2 + s
     h01 = -2 * s3 + 3 * s2
     h11 = s3 - s2
-    x = h00 * xa + h10 * h * vaa * math.cos(tha) + h01 * xb + h11 * h * vbb * math.cos(thb)
-    y = h00 * ya + h10 * h * vaa * math.sin(tha) + h01 * yb + h11 * h * vbb * math.sin(thb)
-    return RefSample(t, x, y, th, v, w, dvdt, dwdt)
+    x = h00 * xa + h10 * h * vaa * np.cos(tha) + h01 * xb + h11 * h * vbb * np.cos(thb)
+    y = h00 * ya + h10 * h * vaa * np.sin(tha) + h01 * yb + h11 * h * vbb * np.sin(thb)
+    return x, y, th, v, w, dvdt, dwdt

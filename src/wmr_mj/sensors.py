@@ -1,19 +1,21 @@
 """Sensor models between the plant and the controller: noise, encoder quantisation, rate, latency.
 
 With the defaults the sensors are ideal and :meth:`Sensors.read` returns the plant's own
-measurement object. Every random draw comes from a generator seeded by the scenario.
+measurement object. One :class:`Sensors` serves a batch: each member has its own options and
+its own generator, seeded by its scenario, so its draws do not depend on the batch (six
+standard normals a control period, drawn a block of periods at a time).
 """
 
 from __future__ import annotations
 
 import math
-from collections import deque
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
 from .errors import require
-from .types import Measurement, Plant
+from .types import BatchMeasurement
 
 
 @dataclass(frozen=True)
@@ -60,75 +62,81 @@ class SensorParams:
         return self == SensorParams()
 
 
+_FIELDS = ("x", "y", "theta", "xdot", "ydot", "yaw_rate", "phi_L", "phi_R", "psi_L", "psi_R")
+_DRAW_BLOCK = 256  # control periods of noise drawn at once (the stream is the same)
+
+
 class Sensors:
-    """Turns the plant's ideal measurement into what the controller reads.
+    """Turns the plant's ideal measurements of a batch into what the controllers read.
 
     Args:
-        params: the sensor options.
+        params: the sensor options of each member.
         control_dt: control period, s.
-        seed: seed of the noise generator.
+        seeds: seed of each member's noise generator.
     """
 
-    def __init__(self, params: SensorParams, control_dt: float, seed: int) -> None:
-        self.params = params
-        self._ideal = params.ideal
+    def __init__(
+        self, params: Sequence[SensorParams], control_dt: float, seeds: Sequence[int]
+    ) -> None:
+        self.params = list(params)
+        B = len(self.params)
+        self._noisy = np.array([not p.ideal for p in self.params])
+        self.ideal = not self._noisy.any()
         self._dt = control_dt
-        self._rng = np.random.default_rng(seed)
-        self._delay = round(params.latency / control_dt)
-        self._queue: deque[Measurement] = deque()
-        self._hold_every = max(1, round(1.0 / (params.rate * control_dt))) if params.rate else 1
+        self._rngs = [np.random.default_rng(seed) for seed in seeds]
+        self._noise = np.zeros((_DRAW_BLOCK, 6, B))
+        self._delay = np.array([round(p.latency / control_dt) for p in self.params])
+        self._hold_every = np.array(
+            [max(1, round(1.0 / (p.rate * control_dt))) if p.rate else 1 for p in self.params]
+        )
+        std = [("pose_noise",) * 2 + ("heading_noise",) + ("velocity_noise",) * 2 + ("gyro_noise",)]
+        self._std = np.array([[getattr(p, key) for key in std[0]] for p in self.params]).T  # (6, B)
+        cpr = np.array([p.encoder_counts for p in self.params], dtype=np.float64)
+        self._quantised = cpr > 0
+        self._q = np.where(self._quantised, 2.0 * math.pi / np.where(cpr > 0, cpr, 1.0), 1.0)
+        self._depth = int(self._delay.max()) + 1
+        self._history = np.zeros((self._depth, len(_FIELDS), B))
+        self._held = np.zeros((5, B))
+        self._prev_phi = np.zeros((2, B))
         self._count = 0
-        self._held: Measurement | None = None
-        self._cpr = params.encoder_counts
-        self._prev_phi: tuple[float, float] | None = None
 
-    def read(self, plant: Plant) -> Measurement:
-        """The measurement the controller sees now."""
-        meas = plant.measure()
-        if self._ideal:
+    def read(self, meas: BatchMeasurement) -> BatchMeasurement:
+        """The measurement the controllers see now, from the plant's ideal one.
+
+        Called once a control period, in order: the sensors keep state (hold, delay, encoders).
+        """
+        if self.ideal:
             return meas
-        meas = self._corrupt(meas)
-        if self._delay:
-            self._queue.append(meas)
-            if len(self._queue) <= self._delay:
-                first = self._queue[0]
-                return _retime(first, meas.t)
-            old = self._queue.popleft()
-            return _retime(old, meas.t)
-        return meas
-
-    def _corrupt(self, m: Measurement) -> Measurement:
-        p = self.params
-        noise = self._rng.standard_normal(6)
-        x, y, th, xd, yd = m.x, m.y, m.theta, m.xdot, m.ydot
-        if self._count % self._hold_every == 0 or self._held is None:
-            x += p.pose_noise * noise[0]
-            y += p.pose_noise * noise[1]
-            th += p.heading_noise * noise[2]
-            xd += p.velocity_noise * noise[3]
-            yd += p.velocity_noise * noise[4]
-            self._held = Measurement(m.t, x, y, th, xd, yd, 0.0, 0.0, 0.0, 0.0, 0.0)
-        else:
-            h = self._held
-            x, y, th, xd, yd = h.x, h.y, h.theta, h.xdot, h.ydot
+        k = self._count
         self._count += 1
-        phi_L, phi_R, psi_L, psi_R = m.phi_L, m.phi_R, m.psi_L, m.psi_R
-        if self._cpr:
-            q = 2.0 * math.pi / self._cpr
-            phi_L = q * math.floor(phi_L / q)
-            phi_R = q * math.floor(phi_R / q)
-            if self._prev_phi is None:
-                psi_L = psi_R = 0.0
-            else:
-                psi_L = (phi_L - self._prev_phi[0]) / self._dt
-                psi_R = (phi_R - self._prev_phi[1]) / self._dt
-            self._prev_phi = (phi_L, phi_R)
-        yaw_rate = m.yaw_rate + p.gyro_noise * noise[5]
-        return Measurement(m.t, x, y, th, xd, yd, yaw_rate, phi_L, phi_R, psi_L, psi_R)
-
-
-def _retime(m: Measurement, t: float) -> Measurement:
-    """The delayed sample ``m`` as read at time ``t`` (the controller's clock)."""
-    return Measurement(
-        t, m.x, m.y, m.theta, m.xdot, m.ydot, m.yaw_rate, m.phi_L, m.phi_R, m.psi_L, m.psi_R
-    )
+        j = k % _DRAW_BLOCK
+        if j == 0:
+            for i, rng in enumerate(self._rngs):
+                if self._noisy[i]:
+                    self._noise[:, :, i] = rng.standard_normal((_DRAW_BLOCK, 6))
+        noise = self._noise[j] * self._std  # (6, B)
+        noisy = self._noisy
+        pose = np.array([meas.x, meas.y, meas.theta, meas.xdot, meas.ydot])
+        fresh = (k % self._hold_every == 0) | (k == 0)
+        update = noisy & fresh
+        self._held = np.where(update, pose + noise[:5], self._held)
+        pose = np.where(noisy, self._held, pose)
+        phi = np.array([meas.phi_L, meas.phi_R])
+        psi = np.array([meas.psi_L, meas.psi_R])
+        quant = self._quantised & noisy
+        q = self._q
+        phi_q = q * np.floor(phi / q)
+        psi_q = (phi_q - self._prev_phi) / self._dt if k else np.zeros_like(psi)
+        self._prev_phi = phi_q
+        phi = np.where(quant, phi_q, phi)
+        psi = np.where(quant, psi_q, psi)
+        yaw_rate = np.where(noisy, meas.yaw_rate + noise[5], meas.yaw_rate)
+        now = np.concatenate((pose, yaw_rate[None], phi, psi))  # (10, B), _FIELDS order
+        depth = self._depth
+        self._history[k % depth] = now
+        delay = self._delay
+        if delay.any():
+            # a member delayed by d sees the sample of max(0, k - d) (its first at the start)
+            back = np.maximum(k - delay, 0) % depth
+            now = np.where(noisy, self._history[back, :, np.arange(len(delay))].T, now)
+        return BatchMeasurement(meas.t, *now)

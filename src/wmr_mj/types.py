@@ -12,7 +12,7 @@ used only inside :mod:`wmr_mj.kinematics`.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Protocol
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -318,16 +318,20 @@ class BatchController(Protocol):
 
     Built by its registered factory from one parameter object and one nominal robot per member
     (gains may differ between members). ``internals`` maps names of :data:`INTERNAL_CHANNELS`
-    to (B,) arrays after the last ``step``.
+    to (B,) arrays after the last ``step``. A controller built for one member is handed the
+    scalar :class:`Measurement` and :class:`RefSample` (floats) and returns floats: the same
+    laws written with :mod:`wmr_mj.ops` run on both, with the same bits.
     """
 
     name: str
-    internals: dict[str, np.ndarray]
+    internals: dict[str, Any]
 
-    def reset(self, meas: BatchMeasurement, ref: BatchRef) -> None:
+    def reset(self, meas: BatchMeasurement | Measurement, ref: BatchRef | RefSample) -> None:
         """Set every member's state for a run starting at ``meas.t``."""
         ...
 
-    def step(self, meas: BatchMeasurement, ref: BatchRef) -> tuple[np.ndarray, np.ndarray]:
-        """Return ``(tau_L, tau_R)``, (B,) N m each, saturated at each member's limit."""
+    def step(
+        self, meas: BatchMeasurement | Measurement, ref: BatchRef | RefSample
+    ) -> tuple[Any, Any]:
+        """Return ``(tau_L, tau_R)``, (B,) N m each (floats for one member), saturated."""
         ...

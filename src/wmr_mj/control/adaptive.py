@@ -35,6 +35,9 @@ from __future__ import annotations
 
 import math
 
+from .. import ops
+from ..ops import Value
+
 _SQRT2_HALF = 0.5 * math.sqrt(2.0)
 ADAPTATION_ERRORS = ("e_v", "e_c")
 
@@ -44,8 +47,8 @@ def outer_bounds(phi_min: float, phi_max: float) -> tuple[float, float]:
     return (1.0 - _SQRT2_HALF) * phi_min, (1.0 + _SQRT2_HALF) * phi_max
 
 
-def projected_rate(phi_hat: float, psi: float, phi_min: float, phi_max: float) -> float:
-    """Evaluate the right-hand side of (20) for one component.
+def projected_rate(phi_hat: Value, psi: Value, phi_min: Value, phi_max: Value) -> Value:
+    """Evaluate the right-hand side of (20) for one component (floats or (B,) arrays).
 
     Args:
         phi_hat: current estimate (kg or kg m^2).
@@ -57,19 +60,17 @@ def projected_rate(phi_hat: float, psi: float, phi_min: float, phi_max: float) -
         ``dphi_hat/dt``.
 
     """
-    if phi_hat <= phi_min:
-        c = 1.0 - phi_hat / phi_min
-        return psi + c * c * (1.0 + psi * psi)
-    if phi_hat >= phi_max:
-        c = 1.0 - phi_hat / phi_max
-        return psi - c * c * (1.0 + psi * psi)
-    return psi
+    c_lo = 1.0 - phi_hat / phi_min
+    c_hi = 1.0 - phi_hat / phi_max
+    up = psi + c_lo * c_lo * (1.0 + psi * psi)
+    down = psi - c_hi * c_hi * (1.0 + psi * psi)
+    return ops.where(phi_hat <= phi_min, up, ops.where(phi_hat >= phi_max, down, psi))
 
 
 def projected_step(
-    phi_hat: float, psi: float, dt: float, phi_min: float, phi_max: float
-) -> tuple[float, bool]:
-    """One guarded Euler step of (20) (see the module docstring).
+    phi_hat: Value, psi: Value, dt: float, phi_min: Value, phi_max: Value
+) -> tuple[Value, Value]:
+    """One guarded Euler step of (20) (see the module docstring), floats or (B,) arrays.
 
     Args:
         phi_hat: current estimate.
@@ -83,29 +84,28 @@ def projected_step(
 
     """
     tent = phi_hat + dt * psi
-    if phi_hat <= phi_min:
-        c = 1.0 - phi_hat / phi_min
-        corrected = tent + dt * c * c * (1.0 + psi * psi)
-        new = max(tent, min(corrected, phi_min))
-    elif phi_hat >= phi_max:
-        c = 1.0 - phi_hat / phi_max
-        corrected = tent - dt * c * c * (1.0 + psi * psi)
-        new = min(tent, max(corrected, phi_max))
-    else:
-        new = tent
+    c_lo = 1.0 - phi_hat / phi_min
+    up = tent + dt * c_lo * c_lo * (1.0 + psi * psi)
+    up = ops.where(phi_min < up, phi_min, up)  # min(up, phi_min)
+    up = ops.where(up > tent, up, tent)  # max(tent, up)
+    c_hi = 1.0 - phi_hat / phi_max
+    down = tent - dt * c_hi * c_hi * (1.0 + psi * psi)
+    down = ops.where(phi_max > down, phi_max, down)  # max(down, phi_max)
+    down = ops.where(down < tent, down, tent)  # min(tent, down)
+    new = ops.where(phi_hat <= phi_min, up, ops.where(phi_hat >= phi_max, down, tent))
     lo = (1.0 - _SQRT2_HALF) * phi_min
     hi = (1.0 + _SQRT2_HALF) * phi_max
-    if new < lo:
-        return lo, True
-    if new > hi:
-        return hi, True
-    if not math.isfinite(new):  # nan psi: keep the estimate rather than poison it
-        return phi_hat, True
-    return new, False
+    below, above = new < lo, new > hi
+    bad = ~ops.isfinite(new) if ops.is_array(new) else not math.isfinite(new)
+    # nan psi: keep the estimate rather than poison it
+    out = ops.where(below, lo, ops.where(above, hi, ops.where(bad, phi_hat, new)))
+    return out, below | above | bad
 
 
 class AdaptiveLaw:
-    """State of (20) for ``Phi_hat = (m_hat, I_hat)``.
+    """State of (20) for ``Phi_hat = (m_hat, I_hat)``, of one robot or a batch.
+
+    Gains and bounds are floats or (B,) arrays (one value a member).
 
     Args:
         gamma: adaptation gain ``gamma > 0`` (``Gamma = gamma I``).
@@ -116,33 +116,35 @@ class AdaptiveLaw:
     Attributes:
         m_hat: mass estimate, kg.
         I_hat: inertia estimate, kg m^2.
-        clamps: how many component updates hit the invariant-set clamp.
+        clamps: how many component updates hit the invariant-set clamp (per member).
 
     """
 
     def __init__(
         self,
         *,
-        gamma: float,
-        m_bounds: tuple[float, float],
-        I_bounds: tuple[float, float],
+        gamma: Value,
+        m_bounds: tuple[Value, Value],
+        I_bounds: tuple[Value, Value],
         dt: float,
     ) -> None:
         self._gamma = gamma
         self._m_min, self._m_max = m_bounds
         self._I_min, self._I_max = I_bounds
         self._dt = dt
-        self.m_hat = 0.5 * (self._m_min + self._m_max)
-        self.I_hat = 0.5 * (self._I_min + self._I_max)
-        self.clamps = 0
+        self.m_hat: Value = 0.5 * (self._m_min + self._m_max)
+        self.I_hat: Value = 0.5 * (self._I_min + self._I_max)
+        self.clamps: Value = 0
 
-    def reset(self, m_hat: float, I_hat: float) -> None:
+    def reset(self, m_hat: Value, I_hat: Value) -> None:
         """Set the estimates (kg, kg m^2) and zero the clamp counter."""
         self.m_hat = m_hat
         self.I_hat = I_hat
         self.clamps = 0
 
-    def update(self, dv_c: float, domega_c: float, e_1: float, e_2: float) -> None:
+    def update(
+        self, dv_c: Value, domega_c: Value, e_1: Value, e_2: Value, active: Value = True
+    ) -> None:
         """Advance one period with ``Y = diag(dv_c, domega_c)`` and error ``(e_1, e_2)``.
 
         Args:
@@ -150,14 +152,13 @@ class AdaptiveLaw:
             domega_c: ``Y``'s diagonal, m/s^2 and rad/s^2.
             e_1: the adaptation error (``e_v`` in m/s, rad/s; or ``e_c`` in m/s).
             e_2: the adaptation error (``e_v`` in m/s, rad/s; or ``e_c`` in m/s).
+            active: members that adapt (bool or (B,) bool); the others keep their estimate.
 
         """
         g = self._gamma
         dt = self._dt
-        self.m_hat, hit_m = projected_step(
-            self.m_hat, -g * dv_c * e_1, dt, self._m_min, self._m_max
-        )
-        self.I_hat, hit_I = projected_step(
-            self.I_hat, -g * domega_c * e_2, dt, self._I_min, self._I_max
-        )
-        self.clamps += hit_m + hit_I
+        m_hat, hit_m = projected_step(self.m_hat, -g * dv_c * e_1, dt, self._m_min, self._m_max)
+        I_hat, hit_I = projected_step(self.I_hat, -g * domega_c * e_2, dt, self._I_min, self._I_max)
+        self.m_hat = ops.where(active, m_hat, self.m_hat)
+        self.I_hat = ops.where(active, I_hat, self.I_hat)
+        self.clamps = self.clamps + ops.where(active, hit_m + hit_I, 0)

@@ -13,18 +13,22 @@ velocity loop on its encoder rate.
   clamped to ``[-i_limit, i_limit]``, and it is frozen (conditional integration) while the
   output is saturated and the error would push it further into saturation.
 
-The integral is advanced by explicit Euler at the control period.
+The integral is advanced by explicit Euler at the control period. One controller runs a
+batch (floats or (B,) arrays, see :mod:`wmr_mj.ops`).
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
+from .. import ops
 from ..errors import require
 from ..kinematics import body_to_wheel, tracking_error
-from ..types import Measurement, RefSample, RobotParams
-from .registry import register
+from ..ops import Value, gather
+from ..types import RobotParams
 
 
 @dataclass(frozen=True)
@@ -58,66 +62,110 @@ class KanayamaPIParams:
             require(ok and math.isfinite(value) and value >= 0, key, "a number >= 0", value)
 
 
-class KanayamaPI:
-    """Kanayama's tracking law feeding per-wheel PI speed loops (see the module docstring).
+def kanayama_law(
+    e_x: Value,
+    e_y: Value,
+    e_theta: Value,
+    v_r: Value,
+    omega_r: Value,
+    *,
+    kx: Value,
+    ky: Value,
+    ktheta: Value,
+) -> tuple[Value, Value]:
+    """Kanayama's velocity command ``(v, omega)`` (m/s, rad/s) from the error (13)."""
+    return (
+        v_r * ops.cos(e_theta) + kx * e_x,
+        omega_r + v_r * (ky * e_y + ktheta * ops.sin(e_theta)),
+    )
+
+
+def pi_step(
+    err: Value, integral: Value, *, kp: Value, ki: Value, dt: float, limit: Value, i_limit: Value
+) -> tuple[Value, Value]:
+    """One period of a wheel's PI loop with anti-windup.
 
     Args:
-        params: gains.
-        robot: nominal robot (``r``, ``b``, ``torque_limit``).
+        err: wheel-speed error ``psi* - psi``, rad/s.
+        integral: the integral term, N m.
+        kp: proportional gain, N m/(rad/s).
+        ki: integral gain, N m/rad.
+        dt: control period, s.
+        limit: output limit, N m.
+        i_limit: clamp of the integral term, N m.
+
+    Returns:
+        ``(torque, new integral)``, N m.
+    """
+    u = kp * err + integral
+    sat = ops.clip(u, -limit, limit)
+    # integrate unless saturated with the error pushing further into saturation
+    free = (sat == u) | ((u > 0.0) != (err > 0.0))
+    grown = ops.clip(integral + ki * err * dt, -i_limit, i_limit)
+    return sat, ops.where(free, grown, integral)
+
+
+class KanayamaPI:
+    """Kanayama's tracking law feeding per-wheel PI speed loops, for a batch.
+
+    Args:
+        params: gains, one a member.
+        robots: nominal robot of each member (``r``, ``b``, ``torque_limit``).
         control_dt: control period, s.
 
     """
 
     name = "kanayama_pi"
 
-    def __init__(self, params: KanayamaPIParams, robot: RobotParams, control_dt: float) -> None:
+    def __init__(
+        self, params: Sequence[KanayamaPIParams], robots: Sequence[RobotParams], control_dt: float
+    ) -> None:
         require(control_dt > 0, "control_dt", "a number > 0 (s)", control_dt)
-        self.params = params
-        self._r = robot.r
-        self._b = robot.b
-        self._dt = control_dt
-        self._limit = robot.torque_limit
-        self._i_limit = params.i_limit if params.i_limit > 0 else robot.torque_limit
-        self._i_L = 0.0
-        self._i_R = 0.0
-        self.internals: dict[str, float] = {"v_c": math.nan, "omega_c": math.nan}
 
-    def reset(self, meas: Measurement, ref: RefSample) -> None:
+        def each(key: str) -> Value:
+            return gather([getattr(p, key) for p in params])
+
+        self._kx, self._ky, self._ktheta = each("kx"), each("ky"), each("ktheta")
+        self._kp, self._ki = each("kp"), each("ki")
+        self._r = gather([rb.r for rb in robots])
+        self._b = gather([rb.b for rb in robots])
+        self._dt = control_dt
+        self._limit = gather([rb.torque_limit for rb in robots])
+        self._i_limit = gather(
+            [
+                p.i_limit if p.i_limit > 0 else rb.torque_limit
+                for p, rb in zip(params, robots, strict=True)
+            ]
+        )
+        self._i_L: Value = 0.0
+        self._i_R: Value = 0.0
+        self.internals: dict[str, Value] = {"v_c": math.nan, "omega_c": math.nan}
+
+    def reset(self, meas: Any, ref: Any) -> None:
         """Zero the integrators."""
         self._i_L = 0.0
         self._i_R = 0.0
         self.internals["v_c"] = math.nan
         self.internals["omega_c"] = math.nan
 
-    def step(self, meas: Measurement, ref: RefSample) -> tuple[float, float]:
+    def step(self, meas: Any, ref: Any) -> tuple[Value, Value]:
         """One control period: return ``(tau_L, tau_R)`` in N m, clipped at the limit."""
-        p = self.params
         e_x, e_y, e_theta = tracking_error(
             meas.x, meas.y, meas.theta, ref.x_r, ref.y_r, ref.theta_r
         )
-        v_c = ref.v_r * math.cos(e_theta) + p.kx * e_x
-        omega_c = ref.omega_r + ref.v_r * (p.ky * e_y + p.ktheta * math.sin(e_theta))
+        v_c, omega_c = kanayama_law(
+            e_x, e_y, e_theta, ref.v_r, ref.omega_r, kx=self._kx, ky=self._ky, ktheta=self._ktheta
+        )
         vw_L, vw_R = body_to_wheel(v_c, omega_c, b=self._b)
-        tau_L, self._i_L = self._pi(vw_L / self._r - meas.psi_L, self._i_L)
-        tau_R, self._i_R = self._pi(vw_R / self._r - meas.psi_R, self._i_R)
+        kw = {
+            "kp": self._kp,
+            "ki": self._ki,
+            "dt": self._dt,
+            "limit": self._limit,
+            "i_limit": self._i_limit,
+        }
+        tau_L, self._i_L = pi_step(vw_L / self._r - meas.psi_L, self._i_L, **kw)
+        tau_R, self._i_R = pi_step(vw_R / self._r - meas.psi_R, self._i_R, **kw)
         self.internals["v_c"] = v_c
         self.internals["omega_c"] = omega_c
         return tau_L, tau_R
-
-    def _pi(self, err: float, integral: float) -> tuple[float, float]:
-        lim = self._limit
-        u = self.params.kp * err + integral
-        sat = lim if u > lim else (-lim if u < -lim else u)
-        if sat == u or (u > 0.0) != (err > 0.0):  # not saturated, or error unwinds it
-            integral += self.params.ki * err * self._dt
-            il = self._i_limit
-            integral = il if integral > il else (-il if integral < -il else integral)
-        return sat, integral
-
-
-register(
-    "kanayama_pi",
-    "Kanayama's kinematic law on per-wheel PI speed loops (encoder rates), with anti-windup",
-    KanayamaPIParams,
-    KanayamaPI,
-)

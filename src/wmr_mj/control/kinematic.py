@@ -16,21 +16,21 @@ it is not the derivative).
 
 from __future__ import annotations
 
-import math
-
+from .. import ops
 from ..kinematics import error_rates
+from ..ops import Value
 
 
 def kinematic_law(
-    e_x: float,
-    e_y: float,
-    e_theta: float,
-    v_r: float,
-    omega_r: float,
+    e_x: Value,
+    e_y: Value,
+    e_theta: Value,
+    v_r: Value,
+    omega_r: Value,
     *,
-    kx: float,
-    ky: float,
-) -> tuple[float, float]:
+    kx: Value,
+    ky: Value,
+) -> tuple[Value, Value]:
     """Eq. (15): the auxiliary velocity command.
 
     Args:
@@ -48,25 +48,25 @@ def kinematic_law(
     """
     half = 0.5 * e_theta
     return (
-        v_r * math.cos(e_theta) + kx * e_x,
-        omega_r + ky * math.sin(half) + 2.0 * e_y * v_r * math.cos(half),
+        v_r * ops.cos(e_theta) + kx * e_x,
+        omega_r + ky * ops.sin(half) + 2.0 * e_y * v_r * ops.cos(half),
     )
 
 
 def kinematic_law_rates(
-    e_x: float,
-    e_y: float,
-    e_theta: float,
-    v: float,
-    omega: float,
-    v_r: float,
-    omega_r: float,
-    dv_r: float,
-    domega_r: float,
+    e_x: Value,
+    e_y: Value,
+    e_theta: Value,
+    v: Value,
+    omega: Value,
+    v_r: Value,
+    omega_r: Value,
+    dv_r: Value,
+    domega_r: Value,
     *,
-    kx: float,
-    ky: float,
-) -> tuple[float, float]:
+    kx: Value,
+    ky: Value,
+) -> tuple[Value, Value]:
     """Time derivative of (15) along the error dynamics (14).
 
     Args:
@@ -88,9 +88,9 @@ def kinematic_law_rates(
     """
     de_x, de_y, de_theta = error_rates(e_x, e_y, e_theta, v, omega, v_r, omega_r)
     half = 0.5 * e_theta
-    c_half = math.cos(half)
-    s_half = math.sin(half)
-    dv_c = dv_r * math.cos(e_theta) - v_r * math.sin(e_theta) * de_theta + kx * de_x
+    c_half = ops.cos(half)
+    s_half = ops.sin(half)
+    dv_c = dv_r * ops.cos(e_theta) - v_r * ops.sin(e_theta) * de_theta + kx * de_x
     domega_c = (
         domega_r
         + 0.5 * ky * c_half * de_theta
@@ -100,12 +100,12 @@ def kinematic_law_rates(
     return dv_c, domega_c
 
 
-def lyapunov_v2(e_x: float, e_y: float, e_theta: float) -> float:
+def lyapunov_v2(e_x: Value, e_y: Value, e_theta: Value) -> Value:
     """Eq. (29): ``V2 = (e_x^2 + e_y^2) / 2 + 2 (1 - cos(e_theta / 2))`` (m^2 and rad^2 mixed)."""
-    return 0.5 * (e_x * e_x + e_y * e_y) + 2.0 * (1.0 - math.cos(0.5 * e_theta))
+    return 0.5 * (e_x * e_x + e_y * e_y) + 2.0 * (1.0 - ops.cos(0.5 * e_theta))
 
 
-def lyapunov_rate(e_x: float, e_theta: float, *, kx: float, ky: float) -> float:
+def lyapunov_rate(e_x: Value, e_theta: Value, *, kx: Value, ky: Value) -> Value:
     """Evaluate the corrected (30), ``dV2/dt`` under perfect velocity tracking ``z = z_c``.
 
     Args:
@@ -118,5 +118,5 @@ def lyapunov_rate(e_x: float, e_theta: float, *, kx: float, ky: float) -> float:
         ``-k_x e_x^2 - k_y sin^2(e_theta / 2)``.
 
     """
-    s = math.sin(0.5 * e_theta)
+    s = ops.sin(0.5 * e_theta)
     return -kx * e_x * e_x - ky * s * s

@@ -30,9 +30,13 @@ saturation), or it absorbs the saturation as a fictitious disturbance.
 
 from __future__ import annotations
 
+from ..ops import Value
+
 
 class DisturbanceObserver:
     """Eq. (22) for the two channels ``v`` (force, N) and ``omega`` (moment, N m).
+
+    Floats or (B,) arrays (gains may differ between members).
 
     Args:
         l1: observer gains ``L = diag(l1, l2)``, in kg/s and kg m^2/s (rate ``l/m_hat``).
@@ -44,24 +48,24 @@ class DisturbanceObserver:
 
     """
 
-    def __init__(self, *, l1: float, l2: float, dt: float) -> None:
+    def __init__(self, *, l1: Value, l2: Value, dt: Value) -> None:
         self._l1 = l1
         self._l2 = l2
         self._dt = dt
-        self.beta_v = 0.0
-        self.beta_omega = 0.0
+        self.beta_v: Value = 0.0
+        self.beta_omega: Value = 0.0
 
-    def reset(self, v: float, omega: float, d_v: float = 0.0, d_omega: float = 0.0) -> None:
+    def reset(self, v: Value, omega: Value, d_v: Value = 0.0, d_omega: Value = 0.0) -> None:
         """Start so that ``d_hat`` equals ``(d_v, d_omega)`` at velocity ``(v, omega)``."""
         self.beta_v = d_v - self._l1 * v
         self.beta_omega = d_omega - self._l2 * omega
 
-    def estimate(self, v: float, omega: float) -> tuple[float, float]:
+    def estimate(self, v: Value, omega: Value) -> tuple[Value, Value]:
         """``d_hat = beta + L z`` at the current velocity: ``(d_v, d_omega)`` in N, N m."""
         return self.beta_v + self._l1 * v, self.beta_omega + self._l2 * omega
 
     def update(
-        self, v: float, omega: float, F: float, M: float, m_hat: float, I_hat: float
+        self, v: Value, omega: Value, F: Value, M: Value, m_hat: Value, I_hat: Value
     ) -> None:
         """Advance one period.
 

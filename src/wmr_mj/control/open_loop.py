@@ -3,11 +3,14 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
+from .. import ops
 from ..errors import require
-from ..types import Measurement, RefSample, RobotParams
-from .registry import register
+from ..ops import Value, gather
+from ..types import RobotParams
 
 
 @dataclass(frozen=True)
@@ -28,29 +31,23 @@ class OpenLoopParams:
 
 
 class OpenLoop:
-    """Applies ``(torque_L, torque_R)`` whatever it measures."""
+    """Applies each member's ``(torque_L, torque_R)`` whatever it measures."""
 
     name = "open_loop"
 
-    def __init__(self, params: OpenLoopParams, robot: RobotParams, control_dt: float) -> None:
-        lim = robot.torque_limit
+    def __init__(
+        self, params: Sequence[OpenLoopParams], robots: Sequence[RobotParams], control_dt: float
+    ) -> None:
+        lim = gather([rb.torque_limit for rb in robots])
         self._tau = (
-            max(-lim, min(lim, params.torque_L)),
-            max(-lim, min(lim, params.torque_R)),
+            ops.clip(gather([p.torque_L for p in params]), -lim, lim),
+            ops.clip(gather([p.torque_R for p in params]), -lim, lim),
         )
-        self.internals: dict[str, float] = {}
+        self.internals: dict[str, Value] = {}
 
-    def reset(self, meas: Measurement, ref: RefSample) -> None:
+    def reset(self, meas: Any, ref: Any) -> None:
         """Nothing to reset: the controller has no state."""
 
-    def step(self, meas: Measurement, ref: RefSample) -> tuple[float, float]:
+    def step(self, meas: Any, ref: Any) -> tuple[Value, Value]:
         """Return the constant torques ``(tau_L, tau_R)``, N m."""
         return self._tau
-
-
-register(
-    "open_loop",
-    "constant wheel torques torque_L, torque_R (N m); for identification and physics tests",
-    OpenLoopParams,
-    OpenLoop,
-)

@@ -1,4 +1,4 @@
-"""The paper's controller, composed; registered as ``paper``, ``uncompensated``, ``no_dob``.
+"""The paper's controller, composed; configured as ``paper``, ``uncompensated``, ``no_dob``.
 
 Slip compensation (16)-(17), kinematic law (15), adaptive law (20), disturbance observer
 (22) and torque law (23).
@@ -23,21 +23,30 @@ I_hat0_rel I)`` of the nominal robot, ``d_hat(0) = 0``.
 
 The three registered names differ only in their parameter defaults: ``paper`` (all on),
 ``uncompensated`` (``compensate_slip = false``: feeds back the encoder velocity ``A(0)``)
-and ``no_dob`` (``use_observer = false``).
+and ``no_dob`` (``use_observer = false``). Variants are configurations, not subclasses: a
+:class:`SlipFeedback` policy decides which slip degrees the velocity feedback uses (step 2)
+and a :class:`TorqueLimiter` may limit the torques after (23) (step 5; the observer is fed
+what it leaves), as ``paper_tc`` does (:mod:`~wmr_mj.control.traction`).
+
+One controller runs a batch: every gain, switch and state is a float (one member) or a
+(B,) array (see :mod:`wmr_mj.ops`); members may differ in every parameter.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any, Protocol
 
+from .. import ops
 from ..errors import require
 from ..kinematics import body_to_wheel, torques_to_wrench, tracking_error, wheel_to_body
-from ..types import Measurement, RefSample, RobotParams
+from ..ops import Value, gather
+from ..types import RobotParams
 from .adaptive import ADAPTATION_ERRORS, AdaptiveLaw, outer_bounds
 from .kinematic import kinematic_law, kinematic_law_rates
 from .observer import DisturbanceObserver
-from .registry import register
 from .slip import SLIP_ESTIMATORS, SlipEstimator
 from .torque import SWITCHING, torque_law
 
@@ -190,97 +199,159 @@ class NoDobParams(PaperParams):
     use_observer: bool = False
 
 
-class PaperController:
-    """The composed controller of the paper (see the module docstring).
+class SlipFeedback(Protocol):
+    """Which slip degrees the velocity feedback ``z = A(s) (r psi_L, r psi_R)`` uses."""
+
+    def reset(self) -> None:
+        """Start a run."""
+        ...
+
+    def feedback_slip(self, s_L: Value, s_R: Value, meas: Any) -> tuple[Value, Value]:
+        """Return ``(s_L, s_R)`` to use, given the estimates and the measurement."""
+        ...
+
+
+class TorqueLimiter(Protocol):
+    """Limits the torques of (23) further (a traction controller, for instance)."""
+
+    def reset(self) -> None:
+        """Start a run."""
+        ...
+
+    def limit_torques(self, tau_L: Value, tau_R: Value, meas: Any) -> tuple[Value, Value]:
+        """Return the torques (N m) to apply, given those of (23) and the measurement."""
+        ...
+
+
+class CompensateSlip:
+    """The paper's policy: the estimate where ``compensate_slip``, ``A(0)`` (zero) elsewhere.
 
     Args:
-        params: gains, estimates, safeguards and switches.
-        robot: nominal robot (``r``, ``b``, ``m``, ``I``, ``torque_limit``).
+        compensate: ``compensate_slip`` of each member (bool or (B,) bool array).
+    """
+
+    def __init__(self, compensate: Value) -> None:
+        self._compensate = compensate
+
+    def reset(self) -> None:
+        """Nothing to reset: the policy has no state."""
+
+    def feedback_slip(self, s_L: Value, s_R: Value, meas: Any) -> tuple[Value, Value]:
+        """``s_hat`` where compensating, else 0."""
+        c = self._compensate
+        return ops.where(c, s_L, 0.0), ops.where(c, s_R, 0.0)
+
+
+def _member_checks(params: Sequence[PaperParams], robots: Sequence[RobotParams], dt: float) -> None:
+    require(isinstance(dt, float | int) and dt > 0, "control_dt", "a number > 0 (s)", dt)
+    require(len(params) == len(robots) > 0, "params", "one per robot, at least one", len(params))
+    for p, robot in zip(params, robots, strict=True):
+        if not p.use_observer:
+            continue
+        # discrete observer pole 1 - l dt / m_hat must stay in (0, 1) for every reachable m_hat
+        m_floor = outer_bounds(p.m_bounds_rel[0] * robot.m, p.m_bounds_rel[1] * robot.m)[0]
+        I_floor = outer_bounds(p.I_bounds_rel[0] * robot.I, p.I_bounds_rel[1] * robot.I)[0]
+        for key, gain, floor in (("l1", p.l1, m_floor), ("l2", p.l2, I_floor)):
+            require(
+                gain * dt < floor,
+                key,
+                f"l * control_dt < {floor:.4g} (the smallest reachable estimate) so the "
+                "discrete observer converges",
+                gain,
+            )
+
+
+class PaperController:
+    """The composed controller of the paper for a batch (see the module docstring).
+
+    Args:
+        params: gains, estimates, safeguards and switches, one a member.
+        robots: nominal robot of each member (``r``, ``b``, ``m``, ``I``, ``torque_limit``).
         control_dt: control period, s; the controller's states advance by it each step.
+        feedback: the slip-feedback policy (default :class:`CompensateSlip` of
+            ``compensate_slip``).
+        limiter: a further torque limiter, or None.
+        name: the registered name.
 
     Attributes:
         slip: the slip estimator.
         adaptation: the adaptive law's state (``m_hat``, ``I_hat``).
-        observer: the disturbance observer, or None when it is switched off.
+        observer: the disturbance observer (its estimate is used where ``use_observer``).
         internals: the :data:`~wmr_mj.types.INTERNAL_CHANNELS` after the last step.
 
     """
 
-    name = "paper"
-
-    def __init__(self, params: PaperParams, robot: RobotParams, control_dt: float) -> None:
-        require(control_dt > 0, "control_dt", "a number > 0 (s)", control_dt)
-        self.params = params
-        self.robot = robot
+    def __init__(
+        self,
+        params: Sequence[PaperParams],
+        robots: Sequence[RobotParams],
+        control_dt: float,
+        *,
+        feedback: SlipFeedback | None = None,
+        limiter: TorqueLimiter | None = None,
+        name: str = "paper",
+    ) -> None:
+        _member_checks(params, robots, control_dt)
+        self.name = name
         self.dt = control_dt
-        self.slip = SlipEstimator(
-            params.slip_estimator,
-            r=robot.r,
-            b=robot.b,
-            dt=control_dt,
-            min_speed=params.slip_min_speed,
-            bound=params.slip_bound,
-            filter_tau=params.slip_filter_tau,
-            rate_limit=params.slip_rate_limit,
-        )
-        m_lo, m_hi = params.m_bounds_rel
-        I_lo, I_hi = params.I_bounds_rel
-        if params.use_observer:
-            # discrete observer pole 1 - l dt / m_hat must stay in (0, 1) for every reachable m_hat
-            m_floor = outer_bounds(m_lo * robot.m, m_hi * robot.m)[0]
-            I_floor = outer_bounds(I_lo * robot.I, I_hi * robot.I)[0]
-            for key, gain, floor in (("l1", params.l1, m_floor), ("l2", params.l2, I_floor)):
-                require(
-                    gain * control_dt < floor,
-                    key,
-                    f"l * control_dt < {floor:.4g} (the smallest reachable estimate) so the "
-                    "discrete observer converges",
-                    gain,
-                )
-        self.adaptation = AdaptiveLaw(
-            gamma=params.gamma,
-            m_bounds=(m_lo * robot.m, m_hi * robot.m),
-            I_bounds=(I_lo * robot.I, I_hi * robot.I),
-            dt=control_dt,
-        )
-        self.observer: DisturbanceObserver | None = (
-            DisturbanceObserver(l1=params.l1, l2=params.l2, dt=control_dt)
-            if params.use_observer
-            else None
-        )
-        # plain floats for the per-step path
-        self._r = robot.r
-        self._b = robot.b
-        self._limit = robot.torque_limit
-        self._kx = params.kx
-        self._ky = params.ky
-        self._k1 = params.k1
-        self._k2 = params.k2
-        self._switching = params.switching
-        self._width = params.boundary_layer
-        self._compensate = params.compensate_slip
-        self._adapt = params.use_adaptation
-        self._adapt_e_c = params.adaptation_error == "e_c"
-        nan = math.nan
-        self.internals: dict[str, float] = {
-            "v_c": nan,
-            "omega_c": nan,
-            "slip_L_hat": nan,
-            "slip_R_hat": nan,
-            "d_hat_v": nan,
-            "d_hat_omega": nan,
-            "m_hat": nan,
-            "I_hat": nan,
-        }
 
-    def reset(self, meas: Measurement, ref: RefSample) -> None:
+        def each(key: str) -> Value:
+            return gather([getattr(p, key) for p in params])
+
+        def robot(key: str) -> Value:
+            return gather([getattr(rb, key) for rb in robots])
+
+        self._r, self._b, self._limit = robot("r"), robot("b"), robot("torque_limit")
+        m, inertia = robot("m"), robot("I")
+        self._m_hat0 = each("m_hat0_rel") * m
+        self._I_hat0 = each("I_hat0_rel") * inertia
+        self.slip = SlipEstimator(
+            [p.slip_estimator for p in params],
+            r=self._r,
+            b=self._b,
+            dt=control_dt,
+            min_speed=each("slip_min_speed"),
+            bound=each("slip_bound"),
+            filter_tau=each("slip_filter_tau"),
+            rate_limit=each("slip_rate_limit"),
+        )
+        m_lo = gather([p.m_bounds_rel[0] for p in params]) * m
+        m_hi = gather([p.m_bounds_rel[1] for p in params]) * m
+        I_lo = gather([p.I_bounds_rel[0] for p in params]) * inertia
+        I_hi = gather([p.I_bounds_rel[1] for p in params]) * inertia
+        self.adaptation = AdaptiveLaw(
+            gamma=each("gamma"), m_bounds=(m_lo, m_hi), I_bounds=(I_lo, I_hi), dt=control_dt
+        )
+        self.observer = DisturbanceObserver(l1=each("l1"), l2=each("l2"), dt=control_dt)
+        self._use_observer = each("use_observer")
+        self._any_observer = any(p.use_observer for p in params)
+        self._adapt = each("use_adaptation")
+        self._any_adapt = any(p.use_adaptation for p in params)
+        self._e_c = gather([p.adaptation_error == "e_c" for p in params])
+        self._any_e_c = any(p.adaptation_error == "e_c" for p in params)
+        self._kx, self._ky = each("kx"), each("ky")
+        self._k1, self._k2 = each("k1"), each("k2")
+        kinds = [p.switching for p in params]
+        self._switching: str | list[str] = kinds[0] if len(set(kinds)) == 1 else kinds
+        self._width = each("boundary_layer")
+        self.feedback: SlipFeedback = feedback or CompensateSlip(each("compensate_slip"))
+        self.limiter = limiter
+        nan = math.nan
+        self.internals: dict[str, Value] = dict.fromkeys(
+            ("v_c", "omega_c", "slip_L_hat", "slip_R_hat", "d_hat_v", "d_hat_omega"), nan
+        )
+        self.internals["m_hat"] = nan
+        self.internals["I_hat"] = nan
+
+    def reset(self, meas: Any, ref: Any) -> None:
         """Start a run: ``s_hat = 0``, ``Phi_hat = Phi_hat(0)``, ``d_hat = 0``."""
-        p = self.params
         self.slip.reset(0.0, 0.0)
-        self.adaptation.reset(p.m_hat0_rel * self.robot.m, p.I_hat0_rel * self.robot.I)
+        self.adaptation.reset(self._m_hat0, self._I_hat0)
         v, omega = wheel_to_body(self._r * meas.psi_L, self._r * meas.psi_R, b=self._b)
-        if self.observer is not None:
-            self.observer.reset(v, omega)
+        self.observer.reset(v, omega)
+        self.feedback.reset()
+        if self.limiter is not None:
+            self.limiter.reset()
         e_x, e_y, e_theta = tracking_error(
             meas.x, meas.y, meas.theta, ref.x_r, ref.y_r, ref.theta_r
         )
@@ -289,10 +360,10 @@ class PaperController:
         )
         self._publish(v_c, omega_c, 0.0, 0.0)
 
-    def step(self, meas: Measurement, ref: RefSample) -> tuple[float, float]:
+    def step(self, meas: Any, ref: Any) -> tuple[Value, Value]:
         """One control period: return ``(tau_L, tau_R)`` in N m, clipped at the limit."""
         s_L, s_R = self.slip.update(meas)
-        su_L, su_R = self._feedback_slip(s_L, s_R, meas)
+        su_L, su_R = self.feedback.feedback_slip(s_L, s_R, meas)
         r, b = self._r, self._b
         v, omega = wheel_to_body(r * meas.psi_L, r * meas.psi_R, b=b, s_L=su_L, s_R=su_R)
 
@@ -308,8 +379,10 @@ class PaperController:
         e_omega = omega - omega_c
 
         observer = self.observer
-        if observer is not None:
+        use_obs = self._use_observer
+        if self._any_observer:
             d_v, d_omega = observer.estimate(v, omega)
+            d_v, d_omega = ops.where(use_obs, d_v, 0.0), ops.where(use_obs, d_omega, 0.0)
         else:
             d_v = d_omega = 0.0
 
@@ -332,79 +405,41 @@ class PaperController:
             b=b,
             limit=self._limit,
         )
-        limited = self._limit_torques(tau_L, tau_R, meas)
-        if limited is not None:
-            tau_L, tau_R = limited
+        if self.limiter is not None:
+            tau_L, tau_R = self.limiter.limit_torques(tau_L, tau_R, meas)
             F, M = torques_to_wrench(tau_L, tau_R, r=r, b=b)
 
-        if observer is not None:
+        if self._any_observer:
             observer.update(v, omega, F, M, m_hat, I_hat)
-        if self._adapt:
-            if self._adapt_e_c:
-                e_1, e_2 = body_to_wheel(e_v, e_omega, b=b, s_L=su_L, s_R=su_R)
-            else:
-                e_1, e_2 = e_v, e_omega
-            adaptation.update(dv_c, domega_c, e_1, e_2)
+        if self._any_adapt:
+            e_1, e_2 = e_v, e_omega
+            if self._any_e_c:
+                c_1, c_2 = body_to_wheel(e_v, e_omega, b=b, s_L=su_L, s_R=su_R)
+                e_1, e_2 = ops.where(self._e_c, c_1, e_1), ops.where(self._e_c, c_2, e_2)
+            adaptation.update(dv_c, domega_c, e_1, e_2, active=self._adapt)
 
-        self._publish(v_c, omega_c, d_v, d_omega)
+        nan = math.nan
+        self._publish(v_c, omega_c, ops.where(use_obs, d_v, nan), ops.where(use_obs, d_omega, nan))
         return tau_L, tau_R
 
-    def _feedback_slip(self, s_L: float, s_R: float, meas: Measurement) -> tuple[float, float]:
-        """Slip degrees the velocity feedback uses: the estimate, or 0 (``A(0)``) uncompensated.
-
-        A hook for variants (``paper_tc``) that trust the estimate only part of the time.
-        """
-        if self._compensate:
-            return s_L, s_R
-        return 0.0, 0.0
-
-    def _limit_torques(
-        self, tau_L: float, tau_R: float, meas: Measurement
-    ) -> tuple[float, float] | None:
-        """Further torque limiting after (23): None keeps ``(tau_L, tau_R)``; a hook."""
-        return None
-
-    def _publish(self, v_c: float, omega_c: float, d_v: float, d_omega: float) -> None:
+    def _publish(self, v_c: Value, omega_c: Value, d_v: Value, d_omega: Value) -> None:
         out = self.internals
         out["v_c"] = v_c
         out["omega_c"] = omega_c
         out["slip_L_hat"] = self.slip.s_L
         out["slip_R_hat"] = self.slip.s_R
-        if self.observer is not None:
-            out["d_hat_v"] = d_v
-            out["d_hat_omega"] = d_omega
+        out["d_hat_v"] = d_v
+        out["d_hat_omega"] = d_omega
         out["m_hat"] = self.adaptation.m_hat
         out["I_hat"] = self.adaptation.I_hat
 
 
-class UncompensatedController(PaperController):
-    """The paper's controller with ``A(0)`` feedback (see :class:`UncompensatedParams`)."""
+def paper_factory(name: str) -> Any:
+    """The factory of the paper's controller registered as ``name`` (its params decide)."""
 
-    name = "uncompensated"
+    def factory(
+        params: Sequence[PaperParams], robots: Sequence[RobotParams], control_dt: float
+    ) -> PaperController:
+        return PaperController(params, robots, control_dt, name=name)
 
-
-class NoDobController(PaperController):
-    """The paper's controller without the observer (see :class:`NoDobParams`)."""
-
-    name = "no_dob"
-
-
-register(
-    "paper",
-    "Wang & Zhai: slip-compensated kinematic law (15), adaptive law (20), observer (22), "
-    "torque law (23)",
-    PaperParams,
-    PaperController,
-)
-register(
-    "uncompensated",
-    "the paper's controller feeding back encoder velocity A(0): no slip compensation",
-    UncompensatedParams,
-    UncompensatedController,
-)
-register(
-    "no_dob",
-    "the paper's controller without the disturbance observer",
-    NoDobParams,
-    NoDobController,
-)
+    return factory

@@ -1,20 +1,23 @@
-"""Named controllers: each registers a parameter dataclass and a factory.
+"""Named controllers: each registers a parameter dataclass and a batched factory.
 
 A scenario's ``[controller.NAME]`` table is turned into ``NAME``'s parameter dataclass (unknown
-keys are errors), and the factory builds the controller from those parameters, the nominal
-robot and the control period.
+keys are errors), and the factory builds one controller for a batch from one parameter object
+and one nominal robot per member and the control period. This module imports none of the
+controllers: the built-in ones register themselves from :mod:`wmr_mj.control`, others through
+:func:`wmr_mj.register_controller`.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from dataclasses import dataclass
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, is_dataclass
 from typing import Any
 
 from ..errors import InputError
-from ..types import Controller, RobotParams
+from ..types import BatchController, RobotParams
 
-Factory = Callable[[Any, RobotParams, float], Controller]
+Factory = Callable[[Sequence[Any], Sequence[RobotParams], float], BatchController]
+"""``factory(params, robots, control_dt)``: one parameter object and nominal robot a member."""
 
 
 @dataclass(frozen=True)
@@ -25,7 +28,7 @@ class ControllerSpec:
         name: the name used in scenarios and on the command line.
         description: one line for ``wmr-mj list``.
         params_cls: frozen dataclass of its parameters, a default for every field.
-        factory: ``factory(params, robot, control_dt) -> Controller``.
+        factory: ``factory(params, robots, control_dt) -> BatchController``.
     """
 
     name: str
@@ -35,40 +38,54 @@ class ControllerSpec:
 
 
 _REGISTRY: dict[str, ControllerSpec] = {}
-_LOADED = False
 
 
 def register(name: str, description: str, params_cls: type, factory: Factory) -> None:
-    """Add a controller to the registry (names are unique)."""
+    """Add a controller to the registry.
+
+    Args:
+        name: unique name (scenarios' ``controller.kind``, ``--controller``).
+        description: one line for ``wmr-mj list``.
+        params_cls: a dataclass whose fields all have defaults (the ``[controller.NAME]``
+            table).
+        factory: builds the batched controller, see :data:`Factory`.
+
+    Raises:
+        TypeError: an argument of the wrong type.
+        ValueError: the name is taken.
+    """
+    if not isinstance(name, str) or not name:
+        raise TypeError(f"register_controller: name must be a non-empty str, got {name!r}")
+    if not isinstance(description, str):
+        raise TypeError(f"register_controller: description must be a str, got {description!r}")
+    if not (isinstance(params_cls, type) and is_dataclass(params_cls)):
+        raise TypeError(f"register_controller: params_cls must be a dataclass, got {params_cls!r}")
+    if not callable(factory):
+        raise TypeError(f"register_controller: factory must be callable, got {factory!r}")
     if name in _REGISTRY:
         raise ValueError(f"controller {name!r} is registered twice")
     _REGISTRY[name] = ControllerSpec(name, description, params_cls, factory)
 
 
-def _load_builtins() -> None:
-    # Importing the modules registers their controllers (once, whichever was imported first).
-    global _LOADED
-    if not _LOADED:
-        from . import baselines, open_loop, paper, paper_tc  # noqa: F401
-
-        _LOADED = True
+def unregister(name: str) -> None:
+    """Remove a controller (for tests that register a temporary one)."""
+    _REGISTRY.pop(name, None)
 
 
 def controllers() -> dict[str, ControllerSpec]:
     """All registered controllers by name, in registration order."""
-    _load_builtins()
     return dict(_REGISTRY)
 
 
 def get(name: str) -> ControllerSpec:
     """The controller registered as ``name``; :class:`InputError` listing valid names if none."""
-    specs = controllers()
-    if name not in specs:
-        raise InputError(f"unknown controller {name!r}; expected one of: {', '.join(specs)}")
-    return specs[name]
+    if name not in _REGISTRY:
+        raise InputError(f"unknown controller {name!r}; expected one of: {', '.join(_REGISTRY)}")
+    return _REGISTRY[name]
 
 
-def build(name: str, params: Any, robot: RobotParams, control_dt: float) -> Controller:
-    """Build controller ``name`` with ``params`` (an instance of its ``params_cls``)."""
-    spec = get(name)
-    return spec.factory(params, robot, control_dt)
+def build(
+    name: str, params: Sequence[Any], robots: Sequence[RobotParams], control_dt: float
+) -> BatchController:
+    """Build controller ``name`` for a batch (``params`` instances of its ``params_cls``)."""
+    return get(name).factory(params, robots, control_dt)

@@ -12,56 +12,71 @@ rate: the term flips by ``2 k_2`` between periods); ``"sat"`` is the boundary la
 layer of ``width`` (m/s for ``v``, rad/s for ``omega``).
 
 Each wheel torque is then clipped at ``limit`` (the actuators' limit), and the law returns
-the generalised force that clipped torque actually produces, for the observer.
+the generalised force that clipped torque actually produces, for the observer. Floats or
+(B,) arrays (see :mod:`wmr_mj.ops`); a batch may mix switching kinds, one a member.
 """
 
 from __future__ import annotations
 
-import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from .. import ops
+from ..kinematics import torques_to_wrench, wrench_to_torques
+from ..ops import Value
 
 SWITCHING = ("sign", "sat", "tanh")
 
 
-def switching_function(e: float, kind: str, width: float) -> float:
+def switching_function(e: Value, kind: str | Sequence[str], width: Value) -> Value:
     """``sgn(e)``, ``sat(e / width)`` or ``tanh(e / width)``.
 
     Args:
         e: error.
-        kind: one of :data:`SWITCHING`.
+        kind: one of :data:`SWITCHING`, or a sequence of them (one a member of a batch).
         width: boundary-layer width, same unit as ``e`` (unused for ``"sign"``).
 
     Returns:
         A value in [-1, 1].
 
     """
+    if not isinstance(kind, str):
+        kinds = list(kind)
+        if len(set(kinds)) == 1:
+            return switching_function(e, kinds[0], width)
+        names = np.array(kinds)
+        out = np.zeros(np.shape(e))
+        for k in set(kinds):
+            out = np.where(names == k, switching_function(e, k, width), out)
+        return out
     if kind == "sign":
-        return 1.0 if e > 0.0 else (-1.0 if e < 0.0 else 0.0)
+        return ops.where(e > 0.0, 1.0, ops.where(e < 0.0, -1.0, 0.0))
     if kind == "sat":
-        q = e / width
-        return 1.0 if q > 1.0 else (-1.0 if q < -1.0 else q)
+        return ops.clip(e / width, -1.0, 1.0)
     if kind == "tanh":
-        return math.tanh(e / width)
+        return ops.tanh(e / width)
     raise ValueError(f"switching must be one of {SWITCHING}, got {kind!r}")
 
 
 def torque_law(
-    dv_c: float,
-    domega_c: float,
-    e_v: float,
-    e_omega: float,
-    d_hat_v: float,
-    d_hat_omega: float,
+    dv_c: Value,
+    domega_c: Value,
+    e_v: Value,
+    e_omega: Value,
+    d_hat_v: Value,
+    d_hat_omega: Value,
     *,
-    m_hat: float,
-    I_hat: float,
-    k1: float,
-    k2: float,
-    switching: str,
-    width: float,
-    r: float,
-    b: float,
-    limit: float,
-) -> tuple[float, float, float, float]:
+    m_hat: Value,
+    I_hat: Value,
+    k1: Value,
+    k2: Value,
+    switching: str | Sequence[str],
+    width: Value,
+    r: Value,
+    b: Value,
+    limit: Value,
+) -> tuple[Value, Value, Value, Value]:
     """Eq. (23) with saturation.
 
     Args:
@@ -75,7 +90,7 @@ def torque_law(
         I_hat: parameter estimates, kg and kg m^2.
         k1: linear gain, N/(m/s) and N m/(rad/s).
         k2: switching gain, N and N m.
-        switching: one of :data:`SWITCHING`.
+        switching: one of :data:`SWITCHING` (or one a member).
         width: boundary-layer width.
         r: wheel radius, m.
         b: half the wheel separation, m.
@@ -93,10 +108,8 @@ def torque_law(
         - k2 * switching_function(e_omega, switching, width)
         - d_hat_omega
     )
-    half_r = 0.5 * r
-    m_over_b = M / b
-    tau_L = half_r * (F - m_over_b)
-    tau_R = half_r * (F + m_over_b)
-    tau_L = limit if tau_L > limit else (-limit if tau_L < -limit else tau_L)
-    tau_R = limit if tau_R > limit else (-limit if tau_R < -limit else tau_R)
-    return tau_L, tau_R, (tau_R + tau_L) / r, b * (tau_R - tau_L) / r
+    tau_L, tau_R = wrench_to_torques(F, M, r=r, b=b)
+    tau_L = ops.clip(tau_L, -limit, limit)
+    tau_R = ops.clip(tau_R, -limit, limit)
+    F, M = torques_to_wrench(tau_L, tau_R, r=r, b=b)
+    return tau_L, tau_R, F, M

@@ -1,5 +1,10 @@
 """``paper_tc``: the paper's controller with traction-aware safeguards (our extension).
 
+A configuration of :class:`~wmr_mj.control.paper.PaperController`: the slip estimator's
+bound and rate limit (its parameters), and :class:`TractionControl` as both its slip-feedback
+policy (the trust gate) and its torque limiter (the cap). ``compensate_slip = false`` keeps
+the cap and feeds back ``A(0)``.
+
 The paper assumes slip is "extremely small" (Assumption 1). On Coulomb contact it is not:
 once the demanded traction exceeds ``mu N`` the wheel spins, the slip estimate grows, the
 compensated loop ``A(s_hat)^-1 z_c`` asks for still more wheel speed, and the wheel spins
@@ -36,12 +41,15 @@ is meant to work (moderate slip) and stops it from feeding a spin:
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
+from .. import ops
 from ..errors import require
-from ..types import Measurement, RefSample, RobotParams
+from ..ops import Value, gather
+from ..types import RobotParams
 from .paper import PaperController, PaperParams
-from .registry import register
 
 
 @dataclass(frozen=True)
@@ -91,119 +99,157 @@ class PaperTCParams(PaperParams):
 
 
 class TractionGuard:
-    """Per-wheel spin detection, trust gate and torque cap (safeguards 2 and 3).
+    """Per-wheel spin detection, trust gate and torque cap (safeguards 2 and 3), batched.
+
+    Wheels are indexed 0 (left) and 1 (right); each state is a float (one member) or a
+    (B,) array.
 
     Args:
-        params: the thresholds, hold time, back-off and recovery rate.
-        limit: the actuator torque limit, N m.
+        params: the thresholds, hold time, back-off and recovery rate, one a member (or one
+            object for a single member).
+        limit: the actuator torque limit, N m (float or (B,)).
         dt: control period, s.
         min_speed: below this wheel surface speed (m/s) a wheel is never called spinning.
     """
 
-    def __init__(self, params: PaperTCParams, limit: float, dt: float, min_speed: float) -> None:
-        self._threshold = params.spin_threshold
-        self._hold = round(params.hold_time / dt)  # control periods
-        self._confirm = max(1, round(params.spin_confirm / dt))  # control periods
+    def __init__(
+        self,
+        params: PaperTCParams | Sequence[PaperTCParams],
+        limit: Value,
+        dt: float,
+        min_speed: Value,
+    ) -> None:
+        ps = [params] if isinstance(params, PaperTCParams) else list(params)
+
+        def each(key: str) -> Value:
+            return gather([getattr(p, key) for p in ps])
+
+        self._threshold = each("spin_threshold")
+        self._hold = gather([round(p.hold_time / dt) for p in ps])  # control periods
+        self._confirm = gather([max(1, round(p.spin_confirm / dt)) for p in ps])  # periods
         self._tau_alpha = 1.0 - math.exp(-dt / 0.05)  # 50 ms average of the applied torque
-        self._backoff = params.backoff
-        self._recover = params.cap_recovery * dt
-        self._cap_min = min(params.cap_min, limit)
+        self._backoff = each("backoff")
+        self._recover = each("cap_recovery") * dt
+        cap_min = each("cap_min")
+        self._cap_min = ops.where(cap_min < limit, cap_min, limit)  # min(cap_min, limit)
         self._limit = limit
         self._min_speed = min_speed
         self.reset()
 
     def reset(self) -> None:
         """No wheel spinning, caps at the actuator limit."""
-        self.spinning = [False, False]
-        self.beyond = [0, 0]  # consecutive periods beyond the spin threshold
-        self.since = [math.inf, math.inf]  # control periods since each wheel last spun
-        self.cap = [self._limit, self._limit]
-        self.mean_tau = [0.0, 0.0]  # 50 ms average of |applied torque|, N m
+        self.spinning: list[Value] = [False, False]
+        self.beyond: list[Value] = [0, 0]  # consecutive periods beyond the spin threshold
+        self.since: list[Value] = [math.inf, math.inf]  # periods since each wheel last spun
+        self.cap: list[Value] = [self._limit, self._limit]
+        self.mean_tau: list[Value] = [0.0, 0.0]  # 50 ms average of |applied torque|, N m
 
-    def observe(self, wheel: int, v_wheel: float, v_ground: float) -> bool:
+    def observe(self, wheel: int, v_wheel: Value, v_ground: Value) -> Value:
         """Update wheel ``wheel`` (0 left, 1 right) from its surface and ground speeds (m/s).
 
         Returns:
-            Whether the wheel's slip estimate may be trusted now.
+            Whether the wheel's slip estimate may be trusted now (bool or (B,) bool).
         """
-        if abs(v_wheel) >= self._min_speed:
-            beyond = abs(1.0 - v_ground / v_wheel) > self._threshold
-        else:
-            # a wheel that barely turns while the hub moves is locked; one at rest is fine
-            beyond = abs(v_ground) > self._min_speed / (1.0 - self._threshold)
-        self.beyond[wheel] = self.beyond[wheel] + 1 if beyond else 0
-        spin = self.beyond[wheel] >= self._confirm
-        if spin and not self.spinning[wheel]:
-            onset = self._backoff * self.mean_tau[wheel]
-            self.cap[wheel] = max(self._cap_min, min(self.cap[wheel], onset))
+        thr, min_speed = self._threshold, self._min_speed
+        moving = ops.absolute(v_wheel) >= min_speed
+        slipping = ops.absolute(1.0 - ops.div(v_ground, v_wheel)) > thr
+        # a wheel that barely turns while the hub moves is locked; one at rest is fine
+        locked = ops.absolute(v_ground) > min_speed / (1.0 - thr)
+        beyond = ops.where(moving, slipping, locked)
+        count = ops.where(beyond, self.beyond[wheel] + 1, 0)
+        self.beyond[wheel] = count
+        spin = count >= self._confirm
+        cap = self.cap[wheel]
+        onset = self._backoff * self.mean_tau[wheel]
+        lowered = ops.where(onset < cap, onset, cap)  # min(cap, onset)
+        lowered = ops.where(lowered > self._cap_min, lowered, self._cap_min)  # max(cap_min, .)
+        cap = ops.where(spin & ops.logical_not(self.spinning[wheel]), lowered, cap)
         self.spinning[wheel] = spin
-        if spin:
-            self.since[wheel] = 0
-            return False
-        self.since[wheel] += 1
-        self.cap[wheel] = min(self._limit, self.cap[wheel] + self._recover)
-        return self.since[wheel] > self._hold
+        since = ops.where(spin, 0, self.since[wheel] + 1)
+        self.since[wheel] = since
+        recovered = cap + self._recover
+        recovered = ops.where(recovered < self._limit, recovered, self._limit)  # min(limit, .)
+        self.cap[wheel] = ops.where(spin, cap, recovered)
+        return ops.logical_not(spin) & (since > self._hold)
 
-    def limit(self, wheel: int, tau: float) -> float:
+    def limit(self, wheel: int, tau: Value) -> Value:
         """Clip ``tau`` (N m) at the wheel's cap and fold it into the wheel's torque average."""
         cap = self.cap[wheel]
-        tau = cap if tau > cap else (-cap if tau < -cap else tau)
-        self.mean_tau[wheel] += self._tau_alpha * (abs(tau) - self.mean_tau[wheel])
+        tau = ops.clip(tau, -cap, cap)
+        mean = self.mean_tau[wheel]
+        self.mean_tau[wheel] = mean + self._tau_alpha * (ops.absolute(tau) - mean)
         return tau
 
 
-class PaperTCController(PaperController):
-    """The paper's controller with :class:`TractionGuard` (see the module docstring)."""
+class TractionControl:
+    """``paper_tc``'s slip-feedback policy (trust gate, blend) and torque limiter (cap).
 
-    name = "paper_tc"
+    Args:
+        params: one a member.
+        robots: nominal robot of each member (``r``, ``b``, ``torque_limit``).
+        control_dt: control period, s.
 
-    def __init__(self, params: PaperTCParams, robot: RobotParams, control_dt: float) -> None:
-        super().__init__(params, robot, control_dt)
-        self.guard = TractionGuard(params, robot.torque_limit, control_dt, params.slip_min_speed)
-        self._skid_threshold = params.skid_threshold
-        self._blend_step = params.blend_rate * control_dt
-        self._s_use = [0.0, 0.0]
+    Attributes:
+        guard: the :class:`TractionGuard`.
+    """
 
-    def reset(self, meas: Measurement, ref: RefSample) -> None:
+    def __init__(
+        self, params: Sequence[PaperTCParams], robots: Sequence[RobotParams], control_dt: float
+    ) -> None:
+        def each(key: str) -> Value:
+            return gather([getattr(p, key) for p in params])
+
+        self._r = gather([rb.r for rb in robots])
+        self._b = gather([rb.b for rb in robots])
+        limit = gather([rb.torque_limit for rb in robots])
+        self.guard = TractionGuard(params, limit, control_dt, each("slip_min_speed"))
+        self._skid_threshold = each("skid_threshold")
+        self._blend_step = each("blend_rate") * control_dt
+        self._compensate = each("compensate_slip")
+        self._s_use: list[Value] = [0.0, 0.0]
+
+    def reset(self) -> None:
         """Start a run; no wheel spinning."""
-        super().reset(meas, ref)
         self.guard.reset()
         self._s_use = [0.0, 0.0]
 
-    def _feedback_slip(self, s_L: float, s_R: float, meas: Measurement) -> tuple[float, float]:
+    def feedback_slip(self, s_L: Value, s_R: Value, meas: Any) -> tuple[Value, Value]:
+        """The trust-gated, rate-blended slip of each wheel (0 where not compensating)."""
         r, b = self._r, self._b
-        c, s = math.cos(meas.theta), math.sin(meas.theta)
+        c, s = ops.cos(meas.theta), ops.sin(meas.theta)
         v_fwd = meas.xdot * c + meas.ydot * s
         u = -meas.xdot * s + meas.ydot * c
         bw = b * meas.yaw_rate
         trust_L = self.guard.observe(0, r * meas.psi_L, v_fwd - bw)
         trust_R = self.guard.observe(1, r * meas.psi_R, v_fwd + bw)
-        if abs(u) > self._skid_threshold * max(abs(v_fwd), 0.1):
-            trust_L = trust_R = False
-        return (
-            self._blend(0, s_L if trust_L else 0.0),
-            self._blend(1, s_R if trust_R else 0.0),
-        )
+        speed = ops.absolute(v_fwd)
+        skidding = ops.absolute(u) > self._skid_threshold * ops.where(speed < 0.1, 0.1, speed)
+        calm = ops.logical_not(skidding)
+        use_L = self._blend(0, ops.where(trust_L & calm, s_L, 0.0))
+        use_R = self._blend(1, ops.where(trust_R & calm, s_R, 0.0))
+        comp = self._compensate
+        return ops.where(comp, use_L, 0.0), ops.where(comp, use_R, 0.0)
 
-    def _blend(self, wheel: int, target: float) -> float:
+    def _blend(self, wheel: int, target: Value) -> Value:
         """Move the used slip of ``wheel`` toward ``target`` by at most one blend step."""
         now = self._s_use[wheel]
         step = self._blend_step
         delta = target - now
-        now = target if -step <= delta <= step else now + (step if delta > 0 else -step)
+        within = (-step <= delta) & (delta <= step)
+        now = ops.where(within, target, now + ops.where(delta > 0, step, -step))
         self._s_use[wheel] = now
         return now
 
-    def _limit_torques(
-        self, tau_L: float, tau_R: float, meas: Measurement
-    ) -> tuple[float, float] | None:
+    def limit_torques(self, tau_L: Value, tau_R: Value, meas: Any) -> tuple[Value, Value]:
+        """Each wheel's torque clipped at its traction cap, N m."""
         return self.guard.limit(0, tau_L), self.guard.limit(1, tau_R)
 
 
-register(
-    "paper_tc",
-    "our extension: the paper's controller with a bounded, rate-limited slip estimate, a "
-    "spin-aware trust gate and traction control",
-    PaperTCParams,
-    PaperTCController,
-)
+def paper_tc(
+    params: Sequence[PaperTCParams], robots: Sequence[RobotParams], control_dt: float
+) -> PaperController:
+    """The ``paper_tc`` factory: the paper's controller with :class:`TractionControl`."""
+    traction = TractionControl(params, robots, control_dt)
+    return PaperController(
+        params, robots, control_dt, feedback=traction, limiter=traction, name="paper_tc"
+    )

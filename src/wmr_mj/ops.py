@@ -1,0 +1,150 @@
+"""Elementwise maths on a float or on a (B,) array, with the same bits either way.
+
+The control laws, sensors and reference are written once over values that are either a
+Python float (a batch of one: numpy on size-1 arrays costs a microsecond an operation, the
+laws' plain arithmetic on floats a few tens of nanoseconds) or a float64 array with a
+leading batch axis. ``+ - * /`` are IEEE-exact in both. The functions here pick ``math`` for
+floats and numpy for arrays only where the two agree bit for bit on this platform
+(``sin``, ``cos``, ``sqrt``, ``floor``, ``fmod``: checked by ``tests/test_ops.py``); where
+they do not (``exp``, ``tanh``, ``arctan2``, ``hypot``), floats go through numpy too.
+Selections are written as the comparisons they stand for, so NaN passes the same way.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import Any, TypeAlias
+
+import numpy as np
+
+Value: TypeAlias = Any
+"""A float (one member) or a float64 (B,) array (B members); annotated loosely for mypy."""
+
+TWO_PI = 2.0 * math.pi
+
+
+def is_array(x: object) -> bool:
+    """Whether ``x`` is a numpy array (a batch) rather than a scalar."""
+    return isinstance(x, np.ndarray)
+
+
+def cos(x: Value) -> Value:
+    """``cos(x)``, x in rad."""
+    return np.cos(x) if isinstance(x, np.ndarray) else math.cos(x)
+
+
+def sin(x: Value) -> Value:
+    """``sin(x)``, x in rad."""
+    return np.sin(x) if isinstance(x, np.ndarray) else math.sin(x)
+
+
+def sqrt(x: Value) -> Value:
+    """``sqrt(x)`` (correctly rounded in both)."""
+    return np.sqrt(x) if isinstance(x, np.ndarray) else math.sqrt(x)
+
+
+def floor(x: Value) -> Value:
+    """``floor(x)`` as a float (``floor(-0.0)`` is ``-0.0``, as numpy has it)."""
+    if isinstance(x, np.ndarray):
+        return np.floor(x)
+    r = float(math.floor(x))
+    return math.copysign(r, x) if r == 0.0 else r
+
+
+def exp(x: Value) -> Value:
+    """``exp(x)``: numpy's for both (libm's differs in the last bit for some x)."""
+    return np.exp(x) if isinstance(x, np.ndarray) else float(np.exp(x))
+
+
+def tanh(x: Value) -> Value:
+    """``tanh(x)``: numpy's for both (libm's differs in the last bit for some x)."""
+    return np.tanh(x) if isinstance(x, np.ndarray) else float(np.tanh(x))
+
+
+def absolute(x: Value) -> Value:
+    """``|x|``."""
+    return np.abs(x) if isinstance(x, np.ndarray) else abs(x)
+
+
+def isfinite(x: Value) -> Value:
+    """Whether ``x`` is finite (bool or bool array)."""
+    return np.isfinite(x) if isinstance(x, np.ndarray) else math.isfinite(x)
+
+
+def where(cond: Value, a: Value, b: Value) -> Value:
+    """``a`` where ``cond`` holds, else ``b`` (both evaluated; for a scalar ``cond``, a pick)."""
+    if isinstance(cond, np.ndarray):
+        return np.where(cond, a, b)
+    return a if cond else b
+
+
+def clip(x: Value, lo: Value, hi: Value) -> Value:
+    """``hi if x > hi else (lo if x < lo else x)``: NaN passes through."""
+    if isinstance(x, np.ndarray) or isinstance(lo, np.ndarray) or isinstance(hi, np.ndarray):
+        return np.where(x > hi, hi, np.where(x < lo, lo, x))
+    return hi if x > hi else (lo if x < lo else x)
+
+
+def div(a: Value, b: Value) -> Value:
+    """``a / b`` with IEEE results (inf, NaN) for ``b == 0`` instead of an exception."""
+    if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return np.divide(a, b)
+    if b == 0.0:
+        if a == 0.0 or math.isnan(a):
+            return math.nan
+        return math.copysign(math.inf, a) * math.copysign(1.0, b)
+    return a / b
+
+
+def remainder_2pi(x: Value) -> Value:
+    """IEEE remainder of ``x`` by 2 pi, in [-pi, pi] (exact; ties may take either sign).
+
+    For arrays from ``fmod`` (exact) shifted by 2 pi where it lies beyond pi (exact by
+    Sterbenz's lemma), which equals ``math.remainder`` except at an exact tie.
+    """
+    if not isinstance(x, np.ndarray):
+        return math.remainder(x, TWO_PI)
+    r = np.fmod(x, TWO_PI)
+    return np.where(r > math.pi, r - TWO_PI, np.where(r < -math.pi, r + TWO_PI, r))
+
+
+def wrap_angle(angle: Value) -> Value:
+    """Wrap an angle (rad) to (-pi, pi]; ``-pi`` maps to ``pi``."""
+    wrapped = remainder_2pi(angle)
+    if isinstance(wrapped, np.ndarray):
+        return np.where(wrapped <= -math.pi, wrapped + TWO_PI, wrapped)
+    if wrapped <= -math.pi:
+        wrapped += TWO_PI
+    return wrapped
+
+
+def arctan2(y: Value, x: Value) -> Value:
+    """``atan2(y, x)``, rad: numpy's for both."""
+    if isinstance(y, np.ndarray) or isinstance(x, np.ndarray):
+        return np.arctan2(y, x)
+    return float(np.arctan2(y, x))
+
+
+def logical_not(x: Value) -> Value:
+    """``not x`` for a bool or a bool array."""
+    return np.logical_not(x) if isinstance(x, np.ndarray) else not x
+
+
+def gather(values: Sequence[Any]) -> Value:
+    """One value a member: the value itself for a batch of one, else a (B,) array.
+
+    Args:
+        values: a number (or bool) per member.
+
+    Returns:
+        ``values[0]`` as a Python float (bool stays bool) when there is one member, else an
+        array of ``float64`` (``bool`` for bools).
+    """
+    if len(values) == 1:
+        v = values[0]
+        return v if isinstance(v, bool) else float(v)
+    if all(isinstance(v, bool) for v in values):
+        return np.array(values, dtype=bool)
+    return np.array(values, dtype=np.float64)

@@ -1,0 +1,16 @@
+"""The batched closed loop, its trace and its plants (see :mod:`wmr_mj.sim.loop`)."""
+
+from ..types import INTERNAL_CHANNELS
+from .loop import simulate, simulate_batch
+from .plant import build_plant, structure_key
+from .trace import CHANNELS, Run
+
+__all__ = [
+    "CHANNELS",
+    "INTERNAL_CHANNELS",
+    "Run",
+    "build_plant",
+    "simulate",
+    "simulate_batch",
+    "structure_key",
+]

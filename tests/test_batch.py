@@ -1,0 +1,150 @@
+"""A member gives the same numbers alone and in any batch, at any position; batches stop alone.
+
+The bound is zero: traces and metrics are compared bit for bit (``wall_time_s`` aside). The
+laws run on floats for a batch of one and on arrays otherwise, and ``wmr_mj.ops`` uses only
+functions whose float and array forms agree bit for bit (``tests/test_ops.py``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import re
+
+import numpy as np
+import pytest
+
+import wmr_mj
+from wmr_mj.scenario import bundled_names
+from wmr_mj.sim import CHANNELS, INTERNAL_CHANNELS
+
+CONTROLLERS = list(wmr_mj.controllers())
+TRUTH_AND_COMMANDS = [c for c in CHANNELS if c not in INTERNAL_CHANNELS]
+# 0.6 s (300-600 control periods) covers the start of every scenario, its transients, the
+# sensors' latency and hold, and the slip estimator and traction guard switching on; the full
+# runs are compared in the tests below on the scenarios whose later parts differ (patches,
+# divergence). Every bundled scenario x every controller, alone and in one mixed batch.
+SHORT = {"duration": 0.6, "eval_window": [0.0, 0.6]}
+
+
+def _with_controller(s: wmr_mj.Scenario, name: str) -> wmr_mj.Scenario:
+    return dataclasses.replace(s, controller=dataclasses.replace(s.controller, kind=name))
+
+
+def assert_same_run(a: wmr_mj.Run, b: wmr_mj.Run, label: str) -> None:
+    assert a.diverged_reason == b.diverged_reason, label
+    for c in CHANNELS:
+        assert a.trace[c].shape == b.trace[c].shape, f"{label}: {c} length"
+        assert np.array_equal(a.trace[c], b.trace[c], equal_nan=True), f"{label}: {c}"
+    for key, value in a.metrics.items():
+        if key != "wall_time_s":
+            assert np.array_equal(value, b.metrics[key], equal_nan=True), f"{label}: {key}"
+
+
+@pytest.fixture(scope="module")
+def members() -> list[tuple[str, str, wmr_mj.Scenario]]:
+    out = []
+    for name in bundled_names():
+        s = wmr_mj.load_scenario(name, SHORT)
+        out += [(name, c, _with_controller(s, c)) for c in CONTROLLERS]
+    return out
+
+
+def test_every_scenario_and_controller_alone_equals_it_in_a_mixed_batch(members) -> None:
+    # The mixed batch holds every (scenario, controller) pair: MuJoCo and ideal plants,
+    # Coulomb and tyre contact, noisy and ideal sensors; each controller's members run on
+    # arrays there and on floats alone.
+    batch = wmr_mj.simulate_batch([s for _, _, s in members][::-1])[::-1]  # other positions
+    for (name, ctrl, _), a, b in zip(members, alone_runs(members), batch, strict=True):
+        assert_same_run(a, b, f"{name}/{ctrl}")
+
+
+def test_every_scenario_and_controller_runs_without_nan(members) -> None:
+    for (scenario, controller, s), run in zip(members, alone_runs(members), strict=True):
+        label = f"{scenario}/{controller}"
+        n = len(run.trace["t"])
+        assert all(len(a) == n for a in run.trace.values()), label
+        assert set(run.trace) == set(CHANNELS)
+        assert set(run.metrics) == set(wmr_mj.metrics.METRIC_NAMES)
+        assert not run.metrics["diverged"], f"{label}: {run.diverged_reason}"
+        assert n == round(0.6 / s.plant.control_dt), label
+        for c in TRUTH_AND_COMMANDS:
+            assert np.all(np.isfinite(run.trace[c])), f"{label}: NaN in {c}"
+        # A controller that reports an internal reports it at every sample.
+        for c in INTERNAL_CHANNELS:
+            a = run.trace[c]
+            assert np.all(np.isfinite(a)) or np.all(np.isnan(a)), f"{label}: {c} partly NaN"
+
+
+_ALONE: dict[int, list[wmr_mj.Run]] = {}
+
+
+def alone_runs(members) -> list[wmr_mj.Run]:
+    """Each member run on its own (once for the module: two tests read them)."""
+    key = id(members)
+    if key not in _ALONE:
+        _ALONE[key] = [wmr_mj.simulate(s) for _, _, s in members]
+    return _ALONE[key]
+
+
+@pytest.mark.parametrize("size", [3, 8, 64])
+def test_same_member_at_every_batch_size_and_position(size: int) -> None:
+    # noisy_circle: every sensor effect (noise, 100 Hz hold, 10 ms latency, encoders) and
+    # paper_tc; 0.4 s (200 periods) covers them all and keeps 64 members quick.
+    base = wmr_mj.load_scenario("noisy_circle", {"duration": 0.4, "eval_window": [0.0, 0.4]})
+    target = _with_controller(base, "paper_tc")
+    alone = wmr_mj.simulate(target)
+    others = [
+        dataclasses.replace(base, seed=100 + k, initial=dataclasses.replace(base.initial, y=-0.1))
+        for k in range(size - 1)
+    ]
+    for pos in sorted({0, size // 2, size - 1}):
+        batch = [*others[:pos], target, *others[pos:]]
+        runs = wmr_mj.simulate_batch(batch)
+        assert_same_run(alone, runs[pos], f"size {size}, position {pos}")
+
+
+def test_full_length_runs_with_patches_and_a_divergence_match_alone() -> None:
+    # wet_patch to 6 s: the patch crossing, saturation and kanayama_pi's loss of the path,
+    # which a 0.5 m bound turns into a divergence at 4.7 s that must stop that member only
+    # (the paper's controllers stay within 0.39 m).
+    s = wmr_mj.load_scenario(
+        "wet_patch", {"duration": 6.0, "eval_window": [0.0, 6.0], "divergence_error": 0.5}
+    )
+    batch = [_with_controller(s, c) for c in ("kanayama_pi", "paper_tc", "paper", "kanayama_pi")]
+    runs = wmr_mj.simulate_batch(batch)
+    assert runs[0].metrics["diverged"] and runs[3].metrics["diverged"]
+    assert not runs[1].metrics["diverged"]
+    assert len(runs[0].trace["t"]) < len(runs[1].trace["t"]) == round(6.0 / s.plant.control_dt)
+    for member, run in zip(batch, runs, strict=True):
+        assert_same_run(wmr_mj.simulate(member), run, member.controller.kind)
+
+
+def test_batch_keeps_order_and_groups_by_structure() -> None:
+    dry = wmr_mj.load_scenario("dry_circle", SHORT)
+    ideal = wmr_mj.load_scenario("paper_ideal", SHORT)
+    fast = dataclasses.replace(dry, plant=dataclasses.replace(dry.plant, control_dt=0.001))
+    runs = wmr_mj.simulate_batch([dry, ideal, fast, dry])
+    assert [r.scenario for r in runs] == [dry, ideal, fast, dry]
+    assert len(runs[2].trace["t"]) == 600 and len(runs[0].trace["t"]) == 300
+    assert_same_run(runs[0], runs[3], "dry twice")
+
+
+@pytest.mark.parametrize(
+    ("call", "argument"),
+    [
+        (lambda: wmr_mj.simulate("dry_circle"), "scenario"),  # type: ignore[arg-type]
+        (lambda: wmr_mj.simulate_batch("dry_circle"), "scenarios"),  # type: ignore[arg-type]
+        (lambda: wmr_mj.simulate_batch([1]), "scenarios[0]"),  # type: ignore[list-item]
+        (
+            lambda: wmr_mj.simulate(wmr_mj.load_scenario("dry_circle"), 3),  # type: ignore[arg-type]
+            "controller",
+        ),
+    ],
+)
+def test_wrong_argument_types_name_the_argument(call, argument: str) -> None:
+    with pytest.raises(TypeError, match=re.escape(f" {argument} must be")):
+        call()
+
+
+def test_empty_batch_gives_no_runs() -> None:
+    assert wmr_mj.simulate_batch([]) == []

@@ -1,0 +1,71 @@
+"""A controller written as the README's "Adding a controller" says runs without another file."""
+
+from __future__ import annotations
+
+import importlib
+import re
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import wmr_mj
+from wmr_mj.control import registry
+
+README = (Path(__file__).resolve().parents[1] / "README.md").read_text(encoding="utf-8")
+
+
+def _section_module() -> str:
+    section = README.split("## Adding a controller", 1)[1].split("\n## ", 1)[0]
+    (code,) = re.findall(r"```py\n(.*?)```", section, flags=re.S)
+    return code
+
+
+@pytest.fixture
+def my_pd(tmp_path, monkeypatch):
+    (tmp_path / "my_pd.py").write_text(_section_module(), encoding="utf-8")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    module = importlib.import_module("my_pd")
+    yield module
+    registry.unregister("pd")
+    sys.modules.pop("my_pd", None)
+
+
+def test_readme_controller_runs_alone_and_batched(my_pd) -> None:
+    assert "pd" in wmr_mj.controllers()
+    s = wmr_mj.load_scenario(
+        "dry_circle", {"duration": 2.0, "eval_window": [1.0, 2.0], "controller.pd.k_forward": 25.0}
+    )
+    assert s.controller.params["pd"].k_forward == 25.0
+    alone = wmr_mj.simulate(s, "pd")
+    assert not alone.metrics["diverged"], alone.diverged_reason
+    assert alone.metrics["rms_position_error_m"] < 0.5  # it steers toward the path
+    runs = wmr_mj.simulate_batch([s, s], "pd")
+    for run in runs:
+        np.testing.assert_array_equal(run.trace["tau_L"], alone.trace["tau_L"])
+    bad = wmr_mj.load_scenario
+    with pytest.raises(wmr_mj.InputError, match="k_forward"):
+        bad("dry_circle", {"controller.pd.k_forward": -1.0})
+
+
+def test_registry_imports_no_controller_module() -> None:
+    source = Path(registry.__file__).read_text(encoding="utf-8")
+    imports = re.findall(r"^\s*(?:from|import) (\S+)", source, flags=re.M)
+    assert all(
+        not m.startswith((".paper", ".baselines", ".open_loop", ".traction")) for m in imports
+    )
+    assert all(
+        m in ("__future__", "collections.abc", "dataclasses", "typing", "..errors", "..types")
+        for m in imports
+    ), imports
+
+
+def test_register_rejects_wrong_types_and_duplicates() -> None:
+    spec = registry.get("paper")
+    with pytest.raises(TypeError, match="name"):
+        wmr_mj.register_controller(3, "x", spec.params_cls, spec.factory)  # type: ignore[arg-type]
+    with pytest.raises(TypeError, match="params_cls"):
+        wmr_mj.register_controller("x", "x", int, spec.factory)
+    with pytest.raises(ValueError, match="twice"):
+        wmr_mj.register_controller("paper", "x", spec.params_cls, spec.factory)
