@@ -7,6 +7,8 @@ import json
 import multiprocessing
 import os
 import signal
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -130,6 +132,17 @@ def _raise(item):
 def test_an_error_in_a_batch_reaches_the_caller_intact(workers):
     with pytest.raises(InputError, match=r"^item [01]: bad$"):
         LocalEngine(workers).map(_raise, [0, 1])
+
+
+def test_an_unpicklable_function_is_an_error_not_a_hang():
+    # In a subprocess with a timeout: Python 3.11's pool can hang on a pickling error.
+    code = (
+        "from wmr_mj.experiments.pool import LocalEngine\n"
+        "try:\n    LocalEngine(2).map(lambda x: x, [1, 2, 3])\n"
+        "except Exception as e:\n    print(type(e).__name__)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert out.stdout.strip() == "PicklingError", out.stderr
 
 
 # ---------------------------------------------------------------------------------- sweeps

@@ -1,15 +1,15 @@
-"""A real Dask cluster on 127.0.0.1: the same numbers as the local engine, a dead worker costs
-only its batches, and an unreachable scheduler is bad input before any run."""
+"""A real Dask cluster on 127.0.0.1: a worker killed mid-sweep costs only its batches, and the
+final file equals the local engine's byte for byte."""
 
 from __future__ import annotations
 
-import json
 import os
 import shutil
 import signal
 import socket
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -19,12 +19,9 @@ distributed = pytest.importorskip(
     "distributed", reason='dask.distributed is not installed (pip install ".[cluster]")'
 )
 
+from wmr_mj.cli import main  # noqa: E402
 from wmr_mj.errors import InputError  # noqa: E402
-from wmr_mj.experiments import grid, sweep  # noqa: E402
-from wmr_mj.experiments.dask_engine import DaskEngine  # noqa: E402
-from wmr_mj.experiments.pool import LocalEngine  # noqa: E402
-
-SHORT = {"duration": 3.0, "eval_window": [0.0, 3.0]}  # long enough to reach the patch
+from wmr_mj.experiments.dask_engine import ENV_SCHEDULER, DaskEngine  # noqa: E402
 
 
 def _free_port() -> int:
@@ -107,48 +104,51 @@ def cluster(tmp_path):
         c.close()
 
 
-def _plan():
-    axes = grid.parse_grid(["terrain.patches[0].mu=0.05,0.15,0.6"])
-    return sweep.plan(
-        "wet_patch", axes, ["paper_tc", "uncompensated"], overrides=SHORT, batch_size=1
-    )
+QUICK = ["--set", "duration=3.0", "--set", "eval_window=[0.0, 3.0]"]
+ARGV = ["sweep", "wet_patch", "--grid", "terrain.patches[0].mu=0.05,0.15,0.6", *QUICK]
+ARGV += ["--controllers", "paper_tc,uncompensated", "--batch", "1"]
 
 
-def test_dask_engine_survives_a_killed_worker_and_matches_the_local_engine(cluster, tmp_path):
-    plan = _plan()
+def _connect(address: str) -> DaskEngine:
     deadline = time.monotonic() + 30
-    engine = None
-    while engine is None:
+    while True:
         try:
-            engine = DaskEngine(cluster.address)
+            return DaskEngine(address)
         except InputError:
             if time.monotonic() > deadline:
                 raise
             time.sleep(0.2)
-    with engine:
-        engine.client.wait_for_workers(2, timeout=30)
-        victim = cluster.workers[0]
-        info = engine.client.scheduler_info()["workers"]
-        address = next(a for a, w in info.items() if w["name"] == "w0")
-        seen, held = [], []
 
-        def progress(done, total):
-            seen.append(done)
-            if done >= 2 and victim.poll() is None:  # in the middle, while it holds a batch
-                held[:] = engine.client.processing(workers=[address])[address]
+
+def test_a_worker_killed_mid_sweep_costs_only_its_batches(cluster, tmp_path, monkeypatch):
+    assert main([*ARGV, "--workers", "1", "--json", str(tmp_path / "local.json")]) == 0
+    watcher = _connect(cluster.address)
+    watcher.client.wait_for_workers(2, timeout=30)
+    info = watcher.client.scheduler_info()["workers"]
+    address = next(a for a, w in info.items() if w["name"] == "w0")
+    victim, held = cluster.workers[0], []
+    cache = tmp_path / "dask.cache"
+
+    def kill_in_the_middle():
+        # Two of six batches done, and the victim holds one: kill it there.
+        while victim.poll() is None and not stop.is_set():
+            if len(list(cache.glob("*.json"))) >= 2:
+                held[:] = watcher.client.processing(workers=[address])[address]
                 if held:
                     victim.kill()
+                    return
+            time.sleep(0.02)
 
-        remote = sweep.run(plan, engine, progress=progress)
-        assert victim.poll() is not None and held, "the worker was not killed mid-batch"
-        assert seen[-1] == len(plan.batches)
-    local = sweep.run(plan, LocalEngine(1))
-    assert json.dumps(remote) == json.dumps(local)  # every number, bit for bit
-
-
-def test_unreachable_scheduler_is_bad_input_quickly():
-    port = _free_port()  # nothing listens there
-    t0 = time.monotonic()
-    with pytest.raises(InputError, match=rf"--scheduler tcp://127.0.0.1:{port}: cannot reach"):
-        DaskEngine(f"tcp://127.0.0.1:{port}", timeout=1.0)
-    assert time.monotonic() - t0 < 20
+    stop = threading.Event()
+    thread = threading.Thread(target=kill_in_the_middle)
+    thread.start()
+    monkeypatch.setenv(ENV_SCHEDULER, cluster.address)  # the environment names the cluster
+    try:
+        code = main([*ARGV, "--json", str(tmp_path / "dask.json")])
+    finally:
+        stop.set()
+        thread.join()
+        watcher.close()
+    assert code == 0
+    assert victim.poll() is not None and held, "the worker was not killed mid-batch"
+    assert (tmp_path / "dask.json").read_bytes() == (tmp_path / "local.json").read_bytes()

@@ -1,4 +1,4 @@
-"""The ``wmr-mj`` command: ``run``, ``compare``, ``paper``, ``list``, ``view``.
+"""The ``wmr-mj`` command: ``run``, ``compare``, ``sweep``, ``paper``, ``list``, ``view``.
 
 Exit codes (see :mod:`wmr_mj.cli.common`): 0 success; 1 a run diverged or a gate failed; 2 bad
 input; 3 an internal error (a bug); 130 interrupted; 143 terminated.
@@ -28,6 +28,9 @@ def make_parser() -> argparse.ArgumentParser:
     from ..compare import add_compare_parser
 
     add_compare_parser(sub)
+    from .sweep import add_sweep_parser
+
+    add_sweep_parser(sub)
     return parser
 
 

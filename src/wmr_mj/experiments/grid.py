@@ -17,7 +17,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from ..errors import InputError
+from ..errors import InputError, WmrError
 from ..scenario import Scenario, apply_overrides, load_scenario, parse_set, resolve
 
 _SEGMENT = r"[A-Za-z_][A-Za-z0-9_]*(?:\[[0-9]+\])?"
@@ -214,6 +214,6 @@ def validate(
     for point in grid:
         try:
             out.append(load_scenario(scenario, point_overrides(scenario, base, point)))
-        except InputError as exc:
+        except WmrError as exc:  # a range check's ParamError too
             raise InputError(f"--grid point {describe(point)}: {exc}") from None
     return out

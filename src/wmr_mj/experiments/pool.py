@@ -10,6 +10,7 @@ a fresh pool, at most :data:`MAX_RESTARTS` times a call. An exception raised by 
 from __future__ import annotations
 
 import os
+import pickle
 from collections.abc import Callable, Sequence
 from concurrent.futures import Future, ProcessPoolExecutor, as_completed
 from concurrent.futures.process import BrokenProcessPool
@@ -22,6 +23,12 @@ R = TypeVar("R")
 
 MAX_RESTARTS = 3
 """Fresh pools one ``map`` may start after worker deaths before it gives up."""
+
+
+def _call(blob: bytes) -> Any:
+    """Unpickle ``(fn, item)`` and return ``fn(item)``: a worker's side of :meth:`map`."""
+    fn, item = pickle.loads(blob)
+    return fn(item)
 
 
 class LocalEngine:
@@ -80,9 +87,14 @@ class LocalEngine:
     ) -> list[int]:
         """Run ``pending`` on a fresh pool; return the indices lost to a broken pool."""
         lost = []
+        # Pickled here, not in the pool's feeder thread: a pickling error there can hang
+        # Python 3.11's pool at shutdown; here it is raised like any other error.
+        blobs = [pickle.dumps((fn, items[i])) for i in pending]
         executor = ProcessPoolExecutor(max_workers=min(self.workers, len(pending)))
         try:
-            futures: dict[Future[R], int] = {executor.submit(fn, items[i]): i for i in pending}
+            futures: dict[Future[Any], int] = {
+                executor.submit(_call, blob): i for i, blob in zip(pending, blobs, strict=True)
+            }
             for future in as_completed(futures):
                 i = futures[future]
                 try:

@@ -1,0 +1,94 @@
+"""``wmr-mj sweep``: its files, bad input before any run, one answer for any worker count,
+and ``--resume`` from the cache beside the JSON."""
+
+from __future__ import annotations
+
+import json
+import socket
+import time
+
+import pytest
+
+from wmr_mj.cli import main
+
+QUICK = ["--set", "duration=3.0", "--set", "eval_window=[0.0, 3.0]"]
+GRID = ["--grid", "terrain.patches[0].mu=0.05,0.6"]
+
+
+def _sweep(tmp_path, *extra, name="s"):
+    argv = ["sweep", "wet_patch", *GRID, "--controllers", "paper_tc,uncompensated", *QUICK]
+    return main([*argv, "--json", str(tmp_path / f"{name}.json"), *extra])
+
+
+def test_sweep_writes_the_json_the_table_and_a_png_per_metric(tmp_path, capsys):
+    pytest.importorskip("matplotlib", reason="the plots extra is not installed")
+    code = _sweep(tmp_path, "--report", str(tmp_path / "s.md"), "--plots", str(tmp_path / "img"))
+    assert code == 0
+    data = json.loads((tmp_path / "s.json").read_text())
+    assert data["axes"] == {"terrain.patches[0].mu": [0.05, 0.6]}
+    assert len(data["points"]) == 2
+    out = capsys.readouterr().out
+    assert "| 0.05 | paper_tc |" in out and "| 0.6 | uncompensated |" in out
+    assert (tmp_path / "s.md").read_text().startswith("# Sweep: wet_patch")
+    assert len(list((tmp_path / "img").glob("wet_patch_*.png"))) == 6
+    assert len(list((tmp_path / "s.cache").glob("*.json"))) == 4  # 2 points x 2 controllers
+
+
+def test_one_and_two_workers_write_identical_files(tmp_path):
+    assert _sweep(tmp_path, "--workers", "1", name="one") == 0
+    assert _sweep(tmp_path, "--workers", "2", name="two") == 0
+    assert (tmp_path / "one.json").read_bytes() == (tmp_path / "two.json").read_bytes()
+
+
+def test_resume_reuses_the_cache_and_gives_the_same_file(tmp_path, monkeypatch):
+    assert _sweep(tmp_path) == 0
+    first = (tmp_path / "s.json").read_bytes()
+    (tmp_path / "s.json").unlink()
+
+    def no_runs(batch):
+        raise AssertionError("a cached batch ran again")
+
+    monkeypatch.setattr("wmr_mj.experiments.sweep.run_batch", no_runs)
+    assert _sweep(tmp_path, "--resume", "--workers", "1") == 0
+    assert (tmp_path / "s.json").read_bytes() == first
+
+
+@pytest.mark.parametrize(
+    ("extra", "message"),
+    [
+        (["--grid", "robot.m=5.0,-1"], "point terrain.patches[0].mu=0.05, robot.m=-1:"),
+        (["--grid", "initial.x=1,2", "--grid", "initial.x=3"], "given twice"),
+        (["--controllers", "paper,nope"], "nope"),
+        (["--batch", "0"], "--batch"),
+        (["--workers", "0"], "--workers"),
+        (["--baseline", "paper"], "--baseline paper"),
+        (["--scheduler", "localhost"], "expected tcp://HOST:PORT"),
+        (["--scheduler", "tcp://127.0.0.1:1", "--workers", "2"], "--workers: goes with"),
+    ],
+)
+def test_bad_input_is_exit_2_one_line_before_any_run(tmp_path, capsys, monkeypatch, extra, message):
+    def no_runs(batch):
+        raise AssertionError("ran before checking")
+
+    monkeypatch.setattr("wmr_mj.experiments.sweep.run_batch", no_runs)
+    assert _sweep(tmp_path, *extra) == 2
+    err = capsys.readouterr().err
+    assert message in err and len(err.strip().splitlines()) == 1, err
+    assert not (tmp_path / "s.json").exists() and not (tmp_path / "s.cache").exists()
+
+
+def test_an_unreachable_scheduler_from_the_environment_is_exit_2_quickly(
+    tmp_path, capsys, monkeypatch
+):
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]  # free, and closed again: nothing listens there
+    monkeypatch.setenv("WMR_MJ_SCHEDULER", f"tcp://127.0.0.1:{port}")
+    pytest.importorskip("distributed", reason='dask.distributed is not installed (".[cluster]")')
+    t0 = time.monotonic()
+    assert _sweep(tmp_path) == 2
+    assert time.monotonic() - t0 < 20
+    err = capsys.readouterr().err
+    assert f"--scheduler tcp://127.0.0.1:{port}: cannot reach the Dask scheduler" in err
+    assert len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "s.json").exists()
