@@ -20,7 +20,7 @@ physics, 20 s simulated, 20,000 physics steps):
   beyond bare physics, ``measure``, ``truth``, ``problem``), which gives each part's share;
   then pieces of those plant calls timed alone (:func:`plant_details`).
 * **paper_ideal**: ``simulate`` of the ideal-plant scenario (10 s at 1 kHz control).
-* **suite**: ``wmr_mj.compare.run_all`` over the ``ci`` suite (or the fallback list below)
+* **suite**: ``wmr_mj.experiments.results.run_ensembles`` (nominal members) over the ``ci`` suite (or the fallback list below)
   with 1 and 2 worker processes, and the scaling ratio.
 * **memory**: peak resident memory (``ru_maxrss``) of a 60 s and a 600 s ``dry_circle`` run,
   each in a fresh subprocess (``--set duration=...``), against the size of its trace.
@@ -381,7 +381,7 @@ def plant_details(scenario: Scenario, repeats: int) -> None:
 
 def suite_jobs() -> tuple[list[str], list[str], str]:
     """Scenarios and controllers of the ``ci`` suite, or the fallback lists if it is missing."""
-    from wmr_mj.compare import load_suite
+    from wmr_mj.experiments.suites import load_suite
 
     try:
         suite = load_suite("ci")
@@ -392,11 +392,14 @@ def suite_jobs() -> tuple[list[str], list[str], str]:
 
 def time_suite(workers: int, scenarios: list[str], controllers: list[str]) -> Callable[[], float]:
     """A timer of ``run_all`` over the suite with ``workers`` processes."""
-    from wmr_mj.compare import run_all
+    from wmr_mj.experiments.engine import LocalEngine
+    from wmr_mj.experiments.results import run_ensembles
+
+    loaded = [wmr_mj.load_scenario(s) for s in scenarios]
 
     def run() -> float:
         start = time.perf_counter()
-        run_all(scenarios, controllers, workers=workers, progress=False)
+        run_ensembles(loaded, controllers, members=1, engine=LocalEngine(workers))
         return time.perf_counter() - start
 
     return run

@@ -329,7 +329,7 @@ def test_tire_scenarios_and_their_suite() -> None:
     # Each tire scenario is its Coulomb original with only the plant's tire (and the drive's
     # wheel inertia) changed, and the tires suite gates paper_tc on every one of them.
     import wmr_mj
-    from wmr_mj.compare import load_suite
+    from wmr_mj.experiments.suites import load_suite
 
     suite = load_suite("tires")
     for name in suite.scenarios:

@@ -8,6 +8,7 @@ Public API::
     runs = wmr_mj.simulate_batch([scenario, other], controller="paper")
     run.trace["x"], run.metrics["rms_position_error_m"]
     wmr_mj.write_recording("wet.rrd", [run])
+    members = wmr_mj.ensemble(scenario, members=8)  # member 0 is the scenario itself
 
 The names are imported on first use (PEP 562), so ``import wmr_mj`` and the ``wmr-mj``
 command start without loading numpy and MuJoCo: a Ctrl-C during start-up then meets the
@@ -24,6 +25,7 @@ from .errors import InputError, ParamError, WmrError
 
 if TYPE_CHECKING:
     from .control.registry import controllers
+    from .experiments.ensemble import ensemble
     from .control.registry import register as register_controller
     from .scenario import Scenario, load_scenario
     from .sim import CHANNELS, Run, simulate, simulate_batch
@@ -38,6 +40,7 @@ _LAZY = {
     "Scenario": "scenario",
     "load_scenario": "scenario",
     "controllers": "control.registry",
+    "ensemble": "experiments.ensemble",
 }
 """Public name -> the module (under this package) that defines it."""
 
@@ -72,6 +75,7 @@ __all__ = [
     "Scenario",
     "WmrError",
     "controllers",
+    "ensemble",
     "load_scenario",
     "register_controller",
     "simulate",

@@ -15,6 +15,7 @@ Layout of a scenario file::
     [reference]    ReferenceParams   [initial]      x, y, theta
     [controller]   kind = NAME, and [controller.NAME] for each controller's own parameters
     [sensors]      SensorParams
+    [ensemble]     EnsembleParams (members and their perturbations)
 """
 
 from __future__ import annotations
@@ -34,6 +35,7 @@ from typing import Any
 
 from .control import registry
 from .errors import InputError, ParamError, require
+from .experiments.ensemble import EnsembleParams
 from .plants.terrain import Terrain
 from .sensors import SensorParams
 from .types import Pose, RobotParams
@@ -112,6 +114,9 @@ class Scenario:
         true_robot: the robot the plant simulates when it differs from ``robot``, the one the
             controllers nominally know (an ensemble member's perturbed mass and inertia); None
             means the same robot. Not a TOML key.
+        ensemble: members and perturbations (:mod:`wmr_mj.experiments.ensemble`).
+        member: which member of the ensemble this is (0: the nominal scenario). Not a TOML
+            key.
     """
 
     name: str = "unnamed"
@@ -130,6 +135,8 @@ class Scenario:
     sensors: SensorParams = field(default_factory=SensorParams)
     source: str = "<memory>"
     true_robot: RobotParams | None = None
+    ensemble: EnsembleParams = field(default_factory=EnsembleParams)
+    member: int = 0
 
     @property
     def plant_robot(self) -> RobotParams:
@@ -384,7 +391,9 @@ _TOP_SIMPLE = {
     "divergence_error": float,
     "settling_threshold": float,
 }
-_TOP_TABLES = ("plant", "robot", "terrain", "reference", "initial", "controller", "sensors")
+_TOP_TABLES = (
+    "plant", "robot", "terrain", "reference", "initial", "controller", "sensors", "ensemble"
+)  # fmt: skip
 
 
 def from_dict(
@@ -412,6 +421,7 @@ def from_dict(
         controller=_controller(raw.get("controller"), file),
         sensors=to_dataclass(SensorParams, raw.get("sensors"), "sensors", file),
         source=file,
+        ensemble=to_dataclass(EnsembleParams, raw.get("ensemble"), "ensemble", file),
     )
     _check_top(scenario, file)
     return scenario

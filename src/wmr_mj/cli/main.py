@@ -11,6 +11,7 @@ import sys
 from collections.abc import Sequence
 
 from .common import Parser, run_guarded
+from .compare import add_compare_parser
 from .listing import add_list_parser
 from .paper import add_paper_parser
 from .run import add_run_parser
@@ -25,8 +26,6 @@ def make_parser() -> argparse.ArgumentParser:
     add_paper_parser(sub)
     add_list_parser(sub)
     add_view_parser(sub)
-    from ..compare import add_compare_parser
-
     add_compare_parser(sub)
     from .sweep import add_sweep_parser
 

@@ -1,0 +1,174 @@
+"""``wmr-mj compare``: the command-line layer over :mod:`wmr_mj.experiments`.
+
+Every scenario's ensemble with every controller, in parallel: the ensemble and nominal
+tables, the compare JSON of ``docs/design.md``, recordings of the nominal members, a plot of
+every member, and the gate of a suite (exit 1 when an expectation fails; without a suite,
+exit 1 when any member diverged). The library (ensembles, engines, statistics, suites,
+tables) lives in :mod:`wmr_mj.experiments` and has no argparse.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+from typing import Any
+
+from ..errors import InputError
+from ..experiments.engine import CHUNK
+from .common import EXIT_FAILED, EXIT_OK, check_outputs, progress, set_overrides, to_json
+
+
+
+def _controllers(args: argparse.Namespace, suite: Any) -> list[str]:
+    from ..experiments.suites import DEFAULT_CONTROLLERS
+
+    if not args.controllers:
+        return list(suite.controllers if suite else DEFAULT_CONTROLLERS)
+    controllers = [c.strip() for c in args.controllers.split(",") if c.strip()]
+    if not controllers:
+        raise InputError(
+            f"--controllers {args.controllers!r}: expected names like paper,uncompensated"
+        )
+    if suite:
+        needed = {e.controller for e in suite.expectations}
+        needed |= {e.baseline for e in suite.expectations if e.baseline}
+        missing = needed - set(controllers)
+        if missing:
+            raise InputError(
+                f"--controllers: suite {suite.name} needs {', '.join(sorted(missing))}"
+            )
+    return controllers
+
+
+def cmd_compare(args: argparse.Namespace) -> int:
+    """``wmr-mj compare``: ensembles, tables, JSON, recordings, plot, and a suite's gate."""
+    from ..atomic import write_text
+    from ..experiments.report import ensemble_table, markdown_report
+    from ..experiments.results import any_diverged, compare_results, member_metrics
+    from ..experiments.results import run_ensembles
+    from ..experiments.suites import load_suite, suites_file
+    from ..scenario import load_scenario, resolve
+    from ..experiments.engine import LocalEngine
+
+    if args.suites_file and not args.suite:
+        raise InputError("--suites-file: goes with --suite NAME")
+    suites_path = Path(args.suites_file) if args.suites_file else None
+    if suites_path is not None and not suites_path.is_file():
+        raise InputError(f"--suites-file {suites_path}: no such file")
+    if args.members is not None and args.members < 1:
+        raise InputError(f"--members: expected an integer >= 1, got {args.members}")
+    if args.chunk < 1:
+        raise InputError(f"--chunk: expected an integer >= 1, got {args.chunk}")
+    if args.plot is not None:
+        from ..experiments.plots import require_matplotlib
+
+        require_matplotlib("--plot")
+    suite = load_suite(args.suite, suites_path) if args.suite else None
+    refs = list(args.scenarios) + (list(suite.scenarios) if suite else [])
+    if not refs:
+        raise InputError("compare: expected at least one SCENARIO or --suite NAME")
+    controllers = _controllers(args, suite)
+    overrides = {**(suite.overrides() if suite else {}), **set_overrides(args.set)}
+    scenarios = [load_scenario(ref, overrides) for ref in refs]  # every input checked first
+    names = [s.name for s in scenarios]
+    rrds: list[tuple[str, Any]] = [("--rrd", args.rrd)]
+    if args.rrd is not None and len(refs) > 1:  # one recording per scenario, see below
+        rrd0 = Path(args.rrd)
+        rrds = [("--rrd", rrd0.with_name(f"{rrd0.stem}_{n}{rrd0.suffix}")) for n in names]
+    inputs = [resolve(ref)[0] for ref in refs] + [suites_path or suites_file()]
+    report, json_path, plot, *_ = check_outputs(
+        [("--report", args.report), ("--json", args.json), ("--plot", args.plot), *rrds], inputs
+    )
+    rrd = Path(args.rrd) if args.rrd is not None else None
+    from .watch import live_options, stream_runs
+
+    live = live_options(args)
+    with progress("compare") as bar:
+        runs = run_ensembles(
+            scenarios,
+            controllers,
+            members=args.members,
+            engine=LocalEngine(args.workers),
+            chunk=args.chunk,
+            keep_nominal=rrd is not None or live is not None,
+            on_done=lambda done, total: bar(done / total),
+        )
+    results = compare_results(member_metrics(runs))
+    # Expectations name a scenario as the suite lists it (a bundled name or a path);
+    # run_ensembles keeps the order given and rejects two scenarios of one name.
+    by_ref = dict(zip(refs, results.values(), strict=True))
+    failures = [f for e in (suite.expectations if suite else ()) if (f := e.check(by_ref))]
+    print(ensemble_table(results), end="")
+    if report is not None:
+        title = f"Comparison{': suite ' + suite.name if suite else ''}"
+        write_text(report, markdown_report(results, title, failures))
+    if json_path is not None:
+        write_text(json_path, to_json(results))
+    if rrd is not None:
+        _write_recordings(rrd, runs)
+    stream_runs(live, [ms[0].run for per in runs.values() for ms in per.values()])
+    if plot is not None:
+        from ..experiments.plots import member_plot
+
+        member_plot(plot, results, title=f"suite {suite.name}" if suite else "comparison")
+    if suite:
+        for f in failures:
+            print(f"FAIL {f}", file=sys.stderr)
+        n = len(suite.expectations)
+        print(f"suite {suite.name}: {n - len(failures)} of {n} expectations met", file=sys.stderr)
+        return EXIT_FAILED if failures else EXIT_OK
+    # Without a suite a divergence fails the command; a suite's expectations say which
+    # divergences are expected (kanayama_pi on wet_patch in the ci suite).
+    if any_diverged(results):
+        print("compare: at least one member diverged", file=sys.stderr)
+        return EXIT_FAILED
+    return EXIT_OK
+
+
+def _write_recordings(rrd: Path, runs: Any) -> None:
+    from ..viz import write_recording
+
+    nominal = {s: [ms[0].run for ms in per.values()] for s, per in runs.items()}
+    if len(nominal) == 1:
+        write_recording(rrd, next(iter(nominal.values())))
+    else:
+        for name, per in nominal.items():
+            write_recording(rrd.with_name(f"{rrd.stem}_{name}{rrd.suffix}"), per)
+
+
+def add_compare_parser(sub: Any) -> None:
+    """Add the ``compare`` subcommand to the CLI's subparsers."""
+    p = sub.add_parser("compare", help="every scenario's ensemble with every controller; gate")
+    p.add_argument("scenarios", nargs="*", metavar="SCENARIO", help="paths or bundled names")
+    p.add_argument("--suite", help="a suite of suites.toml (scenarios, ensembles, expectations)")
+    p.add_argument("--suites-file", help="a suites TOML file (default: the bundled one)")
+    p.add_argument("--controllers", help="comma-separated (default: the suite's, or all five)")
+    p.add_argument(
+        "--members",
+        type=int,
+        default=None,
+        help="members per scenario (default: the suite's, else the scenario's ensemble.members)",
+    )
+    p.add_argument(
+        "--set",
+        action="append",
+        metavar="KEY=VALUE",
+        help="override applied to every scenario (repeatable)",
+    )
+    p.add_argument("--workers", type=int, default=None, help="worker processes (default: cores)")
+    p.add_argument(
+        "--chunk",
+        type=int,
+        default=CHUNK,
+        help=f"members a unit of work (default: {CHUNK}); numbers never depend on "
+        "--workers",
+    )
+    p.add_argument("--report", help="markdown report path")
+    p.add_argument("--json", help="JSON path: nominal metrics, members, summary, paired")
+    p.add_argument("--rrd", help="recording of the nominal members; one file per scenario")
+    p.add_argument("--plot", help="PNG of every member's error per controller (extra: plots)")
+    from .watch import add_watch_args
+
+    add_watch_args(p, camera=False)
+    p.set_defaults(func=cmd_compare)

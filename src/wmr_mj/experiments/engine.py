@@ -1,0 +1,54 @@
+"""Engines: map a picklable function over work items, in input order, wherever they run.
+
+An :class:`Engine` only decides *where* work runs, never how it is cut: callers cut their
+work into fixed chunks (members of one scenario and one controller, the chunk size fixed by
+the command), so every engine, whatever its worker count, returns bit-identical numbers for
+the same command. :class:`LocalEngine` (worker processes of this machine, surviving a dead
+worker) lives in :mod:`.pool`; the Dask engine in :mod:`.dask_engine`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from typing import Protocol, TypeVar
+
+from ..errors import InputError
+from .pool import LocalEngine
+
+T = TypeVar("T")
+R = TypeVar("R")
+
+__all__ = ["CHUNK", "Engine", "LocalEngine", "chunks"]
+
+CHUNK = 8
+"""Members of one scenario and one controller per unit of work (default of ``--chunk``)."""
+
+
+class Engine(Protocol):
+    """Runs ``fn`` on every item and returns the results in input order.
+
+    ``fn`` is a picklable top-level function; an exception it raises (a ``WmrError``)
+    propagates to the caller intact. ``on_done(index, result)`` is called in the caller's
+    process as each item finishes.
+    """
+
+    def map(
+        self,
+        fn: Callable[[T], R],
+        items: Sequence[T],
+        on_done: Callable[[int, R], None] | None = None,
+    ) -> list[R]:
+        """``[fn(item) for item in items]``, computed wherever the engine runs work."""
+        ...
+
+
+def chunks(count: int, size: int) -> list[range]:
+    """``range(count)`` cut into consecutive ranges of ``size`` (the last may be shorter).
+
+    Args:
+        count: number of items, >= 0.
+        size: chunk size, >= 1; fixed by the command, never by the number of workers.
+    """
+    if isinstance(size, bool) or size < 1:
+        raise InputError(f"--chunk: expected an integer >= 1, got {size}")
+    return [range(i, min(i + size, count)) for i in range(0, count, size)]

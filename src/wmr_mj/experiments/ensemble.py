@@ -1,0 +1,168 @@
+"""Ensembles: a scenario's members, each a small, seeded perturbation of the nominal one.
+
+Member 0 is the scenario itself. Member ``k >= 1`` draws its perturbations from a generator
+seeded by ``numpy.random.SeedSequence(scenario.seed, spawn_key=(k,))`` alone, so every
+controller meets the same members (a paired design) and one member can be rebuilt without
+the others (``wmr-mj run SCENARIO --member K``). The draws come in a fixed order whatever
+the standard deviations are, so switching one perturbation off leaves the others' draws
+unchanged.
+
+What a member perturbs (the ``[ensemble]`` table, :class:`EnsembleParams`): the initial
+pose, the friction of the base ground and of each patch (log-normal scale factors), each
+patch's position, the sensor noise seed, and the true robot's mass and yaw inertia against
+the nominal ones the controllers keep (``Scenario.true_robot``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from ..errors import InputError, require
+from ..plants.terrain import Patch, Terrain
+from ..types import Pose
+
+if TYPE_CHECKING:
+    from ..scenario import Scenario
+
+MAX_MEMBERS = 100_000
+"""Largest ensemble a scenario may ask for."""
+_BASE_DRAWS = 6
+"""Standard normals every member draws first: x, y, theta, base mu, mass, inertia."""
+
+
+@dataclass(frozen=True)
+class EnsembleParams:
+    """The ``[ensemble]`` table: how many members and how each is perturbed.
+
+    The defaults describe repeating one experiment on a real testbed: the robot placed by
+    hand, friction and patch edges known to a few per cent and centimetres, the payload
+    and its placement to a few per cent. ``members = 1`` (the default) runs the nominal
+    scenario alone.
+
+    Attributes:
+        members: number of members, member 0 being the unperturbed scenario.
+        initial_x_sd, initial_y_sd: standard deviation of the initial position, m.
+        initial_theta_sd: standard deviation of the initial heading, rad.
+        mu_sd: standard deviation of the log of the base friction's scale factor (a
+            relative standard deviation for small values), -.
+        patch_mu_sd: the same for each patch's friction, drawn per patch, -.
+        patch_shift_sd: standard deviation of each patch's shift along x and along y, m
+            (a strip moves across its band only).
+        mass_sd, inertia_sd: standard deviation of the log of the true robot's mass and yaw
+            inertia scale against the controllers' nominal ``robot``, -.
+        sensor_seed: whether each member draws its own sensor noise seed (else all share
+            the scenario's ``seed``).
+    """
+
+    members: int = 1
+    initial_x_sd: float = 0.005
+    initial_y_sd: float = 0.005
+    initial_theta_sd: float = 0.005
+    mu_sd: float = 0.03
+    patch_mu_sd: float = 0.05
+    patch_shift_sd: float = 0.02
+    mass_sd: float = 0.03
+    inertia_sd: float = 0.05
+    sensor_seed: bool = True
+
+    def __post_init__(self) -> None:
+        require(
+            1 <= self.members <= MAX_MEMBERS,
+            "members",
+            f"an integer in 1..{MAX_MEMBERS}",
+            self.members,
+        )
+        for f in dataclasses.fields(self):
+            if f.name.endswith("_sd"):
+                value = getattr(self, f.name)
+                require(math.isfinite(value) and value >= 0, f.name, "a number >= 0", value)
+
+
+def _shift(patch: Patch, dx: float, dy: float) -> Patch:
+    """``patch`` moved by ``(dx, dy)`` m (a strip only across its band)."""
+
+    def moved(interval: tuple[float, float] | None, d: float) -> tuple[float, float] | None:
+        return None if interval is None else (interval[0] + d, interval[1] + d)
+
+    if patch.shape == "circle":
+        cx, cy = patch.center  # type: ignore[misc]
+        return dataclasses.replace(patch, center=(cx + dx, cy + dy))
+    return dataclasses.replace(patch, x=moved(patch.x, dx), y=moved(patch.y, dy))
+
+
+def member(scenario: Scenario, k: int) -> Scenario:
+    """Member ``k`` of ``scenario``'s ensemble; member 0 is ``scenario`` itself.
+
+    Args:
+        scenario: the nominal scenario (not itself a member ``k >= 1``).
+        k: member index, ``0 <= k``; it need not be below ``ensemble.members``, so a larger
+            ensemble extends a smaller one with the same first members.
+
+    Raises:
+        InputError: ``k`` is negative or ``scenario`` is already a perturbed member.
+    """
+    if isinstance(k, bool) or not isinstance(k, int) or k < 0:
+        raise InputError(f"{scenario.source}: member: expected an integer >= 0, got {k!r}")
+    if scenario.member != 0:
+        raise InputError(
+            f"{scenario.source}: member {k}: expected the nominal scenario, got member "
+            f"{scenario.member} (members are drawn from the nominal one)"
+        )
+    if k == 0:
+        return scenario
+    p = scenario.ensemble
+    rng = np.random.default_rng(np.random.SeedSequence(scenario.seed, spawn_key=(k,)))
+    z = rng.standard_normal(_BASE_DRAWS).tolist()  # Python floats, not numpy scalars
+    sensor_seed = int(rng.integers(0, 2**31 - 1))
+    patch_z = rng.standard_normal((len(scenario.terrain.patches), 3)).tolist()
+    init = scenario.initial
+    initial = Pose(
+        init.x + p.initial_x_sd * z[0],
+        init.y + p.initial_y_sd * z[1],
+        init.theta + p.initial_theta_sd * z[2],
+    )
+    patches = tuple(
+        dataclasses.replace(
+            _shift(patch, p.patch_shift_sd * pz[1], p.patch_shift_sd * pz[2]),
+            mu=patch.mu * math.exp(p.patch_mu_sd * pz[0]),
+        )
+        for patch, pz in zip(scenario.terrain.patches, patch_z, strict=True)
+    )
+    terrain = Terrain(scenario.terrain.mu * math.exp(p.mu_sd * z[3]), patches)
+    true_robot = scenario.true_robot
+    if p.mass_sd or p.inertia_sd:
+        nominal = scenario.plant_robot
+        true_robot = dataclasses.replace(
+            nominal,
+            m=nominal.m * math.exp(p.mass_sd * z[4]),
+            I=nominal.I * math.exp(p.inertia_sd * z[5]),
+        )
+    return dataclasses.replace(
+        scenario,
+        initial=initial,
+        terrain=terrain,
+        true_robot=true_robot,
+        seed=sensor_seed if p.sensor_seed else scenario.seed,
+        member=k,
+    )
+
+
+def ensemble(scenario: Scenario, members: int | None = None) -> list[Scenario]:
+    """The members of ``scenario``'s ensemble, member 0 first.
+
+    Args:
+        scenario: the nominal scenario.
+        members: how many (default: the scenario's ``ensemble.members``).
+
+    Raises:
+        InputError: ``members`` is not a positive integer.
+    """
+    n = scenario.ensemble.members if members is None else members
+    if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= MAX_MEMBERS:
+        raise InputError(f"--members: expected an integer in 1..{MAX_MEMBERS}, got {n!r}")
+    return [member(scenario, k) for k in range(n)]

@@ -1,0 +1,227 @@
+"""Ensemble comparisons: run every member with every controller, and the compare JSON.
+
+:func:`run_ensembles` cuts the work into fixed chunks (consecutive members of one scenario
+and one controller), hands them to an :class:`~wmr_mj.experiments.engine.Engine`, and
+collects per member its metrics (and, when asked, its path and the nominal member's full
+run). :func:`compare_results` turns the members' metrics into the JSON of
+``docs/design.md``: per scenario and controller the nominal member's metrics at the top,
+``members``, ``summary`` and ``paired`` (against every other controller of the scenario).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ..errors import InputError
+from ..metrics import METRIC_NAMES
+from ..scenario import Scenario
+from . import statistics
+from .engine import CHUNK, Engine, LocalEngine, chunks
+from .ensemble import ensemble
+
+PATH_EVERY = 10
+"""A member's path keeps every PATH_EVERY-th sample of its trace (x, y)."""
+SUMMARY_METRICS: tuple[str, ...] = (
+    "rms_position_error_m",
+    "max_position_error_m",
+    "rms_heading_error_rad",
+    "final_position_error_m",
+    "settling_time_s",
+    "effort_Nm2s",
+    "saturation_fraction",
+    "slip_estimate_rms_error",
+)
+"""Metrics summarised over the members (``diverged`` gets a rate instead)."""
+PAIRED_METRICS: tuple[str, ...] = (
+    "rms_position_error_m",
+    "max_position_error_m",
+    "rms_heading_error_rad",
+    "effort_Nm2s",
+)
+"""Metrics compared member by member between controllers."""
+
+
+@dataclass
+class MemberRun:
+    """What a finished member hands back.
+
+    Attributes:
+        member: the member's index.
+        metrics: its metrics (:data:`wmr_mj.metrics.METRIC_NAMES`).
+        diverged_reason: why it stopped early, or None.
+        path: ``(n, 2)`` true positions (x, y, m), every :data:`PATH_EVERY`-th sample, or
+            None when not asked for.
+        run: the full :class:`wmr_mj.sim.Run`, or None when not asked for.
+    """
+
+    member: int
+    metrics: dict[str, Any]
+    diverged_reason: str | None
+    path: np.ndarray | None = None
+    run: Any = None
+
+
+@dataclass(frozen=True)
+class Chunk:
+    """One unit of work: consecutive members of one scenario, with one controller.
+
+    Attributes:
+        scenarios: the members' scenarios (already perturbed).
+        controller: the controller's registered name.
+        paths: hand back each member's path.
+        keep_nominal: hand back member 0's full run if it is in the chunk.
+    """
+
+    scenarios: tuple[Scenario, ...]
+    controller: str
+    paths: bool = False
+    keep_nominal: bool = False
+
+
+def simulate_chunk(chunk: Chunk) -> list[MemberRun]:
+    """Simulate a chunk's members in order (a picklable top-level function for engines)."""
+    from ..sim import simulate
+
+    out = []
+    for s in chunk.scenarios:
+        run = simulate(s, chunk.controller)
+        path = None
+        if chunk.paths:
+            path = np.stack([run.trace["x"][::PATH_EVERY], run.trace["y"][::PATH_EVERY]], 1)
+        keep = chunk.keep_nominal and s.member == 0
+        out.append(
+            MemberRun(s.member, dict(run.metrics), run.diverged_reason, path, run if keep else None)
+        )
+    return out
+
+
+Ensembles = dict[str, dict[str, list[MemberRun]]]
+"""``{scenario name: {controller: [member 0, member 1, ...]}}``."""
+
+
+def run_ensembles(
+    scenarios: Sequence[Scenario],
+    controllers: Sequence[str],
+    *,
+    members: int | None = None,
+    engine: Engine | None = None,
+    chunk: int = CHUNK,
+    paths: bool = False,
+    keep_nominal: bool = False,
+    on_done: Callable[[int, int], None] | None = None,
+) -> Ensembles:
+    """Run every member of every scenario with every controller.
+
+    Args:
+        scenarios: nominal scenarios, each with its own name.
+        controllers: registered controller names.
+        members: members per scenario (default: each scenario's ``ensemble.members``).
+        engine: where to run (default: :class:`LocalEngine` on every core).
+        chunk: members per unit of work; fixes the numbers' grouping, never the workers.
+        paths: keep each member's path (for ensemble plots and recordings).
+        keep_nominal: keep member 0's full run (for its recording).
+        on_done: called as ``on_done(chunks done, chunks in all)`` as chunks finish.
+
+    Returns:
+        ``{scenario name: {controller: [MemberRun of member 0, 1, ...]}}`` in the order given.
+
+    Raises:
+        InputError: two scenarios share a name, or a controller is unknown.
+    """
+    from ..control import registry
+
+    names = [s.name for s in scenarios]
+    for i, name in enumerate(names):
+        if name in names[:i]:
+            raise InputError(
+                f"{scenarios[i].source}: name {name!r} is also the name of "
+                f"{scenarios[names.index(name)].source}; results are keyed by name, so give "
+                "each scenario its own name"
+            )
+    for c in controllers:
+        registry.get(c)
+    expanded = [ensemble(s, members) for s in scenarios]
+    jobs: list[Chunk] = []
+    where: list[tuple[str, str]] = []
+    for s, group in zip(scenarios, expanded, strict=True):
+        for c in controllers:
+            for part in chunks(len(group), chunk):
+                jobs.append(Chunk(tuple(group[i] for i in part), c, paths, keep_nominal))
+                where.append((s.name, c))
+    finished = 0
+
+    def count(_index: int, _result: list[MemberRun]) -> None:
+        nonlocal finished
+        finished += 1
+        if on_done is not None:
+            on_done(finished, len(jobs))
+
+    done = (engine or LocalEngine()).map(simulate_chunk, jobs, count)
+    out: Ensembles = {name: {c: [] for c in controllers} for name in names}
+    for (name, c), part_runs in zip(where, done, strict=True):
+        out[name][c].extend(part_runs)
+    return out
+
+
+def compare_results(
+    metrics: Mapping[str, Mapping[str, Sequence[Mapping[str, Any]]]],
+) -> dict[str, dict[str, dict[str, Any]]]:
+    """The compare JSON of ``docs/design.md`` from every member's metrics.
+
+    Args:
+        metrics: ``{scenario: {controller: [metrics of member 0, member 1, ...]}}``; every
+            controller of a scenario has the same members.
+
+    Returns:
+        ``{scenario: {controller: {<member 0's metrics>, "members": [...], "summary": {...},
+        "paired": {other controller: {metric: {"mean_diff", "ci95", "win_rate", "n"}}}}}}``.
+    """
+    out: dict[str, dict[str, dict[str, Any]]] = {}
+    for scenario, per in metrics.items():
+        sizes = {c: len(m) for c, m in per.items()}
+        if len(set(sizes.values())) > 1:
+            raise ValueError(f"{scenario}: controllers have different members: {sizes}")
+        columns = {
+            c: {k: np.array([_number(m[k]) for m in ms]) for k in METRIC_NAMES}
+            for c, ms in per.items()
+        }
+        out[scenario] = {}
+        for c, ms in per.items():
+            col = columns[c]
+            summary: dict[str, Any] = {k: statistics.summary(col[k]) for k in SUMMARY_METRICS}
+            summary["diverged"] = statistics.rate(col["diverged"].astype(bool))
+            pairs = {
+                other: {k: statistics.paired(col[k], columns[other][k]) for k in PAIRED_METRICS}
+                for other in per
+                if other != c
+            }
+            out[scenario][c] = {
+                **dict(ms[0]),
+                "members": [dict(m) for m in ms],
+                "summary": summary,
+                "paired": pairs,
+            }
+    return out
+
+
+def _number(value: Any) -> float:
+    return float("nan") if value is None else float(value)
+
+
+def member_metrics(runs: Ensembles) -> dict[str, dict[str, list[dict[str, Any]]]]:
+    """``{scenario: {controller: [metrics of each member]}}`` from :func:`run_ensembles`."""
+    return {s: {c: [m.metrics for m in ms] for c, ms in per.items()} for s, per in runs.items()}
+
+
+def any_diverged(results: Mapping[str, Mapping[str, Mapping[str, Any]]]) -> bool:
+    """Whether any member of any scenario and controller diverged (compare JSON in)."""
+    return any(
+        bool(m["diverged"])
+        for per in results.values()
+        for entry in per.values()
+        for m in entry["members"]
+    )
