@@ -76,7 +76,9 @@ def test_a_strip_moves_across_its_band_only():
     s = wmr_mj.load_scenario("split_mu")
     p0 = s.terrain.patches[0]
     p = member(s, 3).terrain.patches[0]
-    assert p.shape == "strip" and (p.x is None) == (p0.x is None) and (p.y is None) == (p0.y is None)
+    assert (
+        p.shape == "strip" and (p.x is None) == (p0.x is None) and (p.y is None) == (p0.y is None)
+    )
 
 
 def test_the_controllers_keep_the_nominal_robot():

@@ -19,7 +19,6 @@ from ..experiments.engine import CHUNK
 from .common import EXIT_FAILED, EXIT_OK, check_outputs, progress, set_overrides, to_json
 
 
-
 def _controllers(args: argparse.Namespace, suite: Any) -> list[str]:
     from ..experiments.suites import DEFAULT_CONTROLLERS
 
@@ -161,8 +160,7 @@ def add_compare_parser(sub: Any) -> None:
         "--chunk",
         type=int,
         default=CHUNK,
-        help=f"members a unit of work (default: {CHUNK}); numbers never depend on "
-        "--workers",
+        help=f"members a unit of work (default: {CHUNK}); numbers never depend on --workers",
     )
     p.add_argument("--report", help="markdown report path")
     p.add_argument("--json", help="JSON path: nominal metrics, members, summary, paired")

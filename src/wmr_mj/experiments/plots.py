@@ -27,8 +27,11 @@ def member_plot(
     title: str = "",
     metric: str = MAIN_METRIC,
 ) -> None:
-    """A strip plot per scenario: every member's ``metric`` per controller, the mean and its
-    95 % interval beside them, the nominal member ringed; written to ``path`` (PNG)."""
+    """A strip plot per scenario of every member's ``metric`` per controller, as a PNG.
+
+    Beside each controller's members: the mean with its 95 % interval; the nominal member
+    ringed, diverged members crossed.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
@@ -44,12 +47,14 @@ def member_plot(
     rng = np.random.default_rng(0)  # jitter only: the same picture every time
     for ax, scenario in zip(axes.flat, names, strict=False):
         per = results[scenario]
-        for i, (controller, entry) in enumerate(per.items()):
+        seen: list[float] = []
+        for i, entry in enumerate(per.values()):
             values = np.array(
                 [np.nan if m[metric] is None else m[metric] for m in entry["members"]], float
             )
             diverged = np.array([bool(m["diverged"]) for m in entry["members"]])
             x = i + rng.uniform(-0.18, 0.18, values.size)
+            seen.extend(values[np.isfinite(values) & (values > 0)].tolist())
             ax.scatter(x[~diverged], values[~diverged], s=9, alpha=0.55, color=f"C{i}", lw=0)
             ax.scatter(x[diverged], values[diverged], s=16, marker="x", color="k", lw=0.8)
             ax.scatter([i], [values[0]], s=40, facecolors="none", edgecolors="k", lw=0.8)
@@ -62,7 +67,8 @@ def member_plot(
                 )  # fmt: skip
         ax.set_xticks(range(len(per)), list(per), rotation=35, ha="right", fontsize=7)
         ax.set_title(scenario, fontsize=9)
-        ax.set_yscale("log")
+        if seen and max(seen) > 5 * min(seen):  # a log axis only where the spread needs it
+            ax.set_yscale("log")
         ax.tick_params(axis="y", labelsize=7)
         ax.grid(True, axis="y", which="both", alpha=0.25)
     for ax in list(axes.flat)[len(names) :]:

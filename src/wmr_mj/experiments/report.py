@@ -110,9 +110,7 @@ def ensemble_table(
             s = entry["summary"][metric]
             d = entry["summary"]["diverged"]
             pair = entry["paired"].get(base, {}).get(metric) if base != controller else None
-            diff = (
-                f"{cell(pair['mean_diff'])} {interval(pair['ci95'])}" if pair else "-"
-            )
+            diff = f"{cell(pair['mean_diff'])} {interval(pair['ci95'])}" if pair else "-"
             lines.append(
                 _row(
                     [

@@ -225,3 +225,19 @@ def any_diverged(results: Mapping[str, Mapping[str, Mapping[str, Any]]]) -> bool
         for entry in per.values()
         for m in entry["members"]
     )
+
+
+def compare(
+    scenarios: Sequence[Scenario],
+    controllers: Sequence[str],
+    *,
+    members: int | None = None,
+    engine: Engine | None = None,
+    chunk: int = CHUNK,
+) -> dict[str, dict[str, dict[str, Any]]]:
+    """The compare JSON of every scenario's ensemble with every controller (one call).
+
+    :func:`run_ensembles` then :func:`compare_results`; the arguments are theirs.
+    """
+    runs = run_ensembles(scenarios, controllers, members=members, engine=engine, chunk=chunk)
+    return compare_results(member_metrics(runs))

@@ -107,9 +107,7 @@ def rate(flags: Sequence[bool] | np.ndarray) -> dict[str, Any]:
     return {"rate": k / n, "ci95": [float(ci.low), float(ci.high)], "count": k, "n": n}
 
 
-def paired(
-    a: Sequence[float] | np.ndarray, b: Sequence[float] | np.ndarray
-) -> dict[str, Any]:
+def paired(a: Sequence[float] | np.ndarray, b: Sequence[float] | np.ndarray) -> dict[str, Any]:
     """Paired comparison of ``a`` against ``b``, member by member (lower is better).
 
     Members where either value is not finite are left out.
