@@ -20,7 +20,7 @@ physics, 20 s simulated, 20,000 physics steps):
   beyond bare physics, ``measure``, ``truth``, ``problem``), which gives each part's share;
   then pieces of those plant calls timed alone (:func:`plant_details`).
 * **paper_ideal**: ``simulate`` of the ideal-plant scenario (10 s at 1 kHz control).
-* **suite**: ``wmr_mj.experiments.results.run_ensembles`` (nominal members) over the ``ci`` suite (or the fallback list below)
+* **suite**: ``run_ensembles`` (nominal members) over the ``ci`` suite (or the fallback list below)
   with 1 and 2 worker processes, and the scaling ratio.
 * **memory**: peak resident memory (``ru_maxrss``) of a 60 s and a 600 s ``dry_circle`` run,
   each in a fresh subprocess (``--set duration=...``), against the size of its trace.

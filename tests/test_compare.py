@@ -219,3 +219,21 @@ def test_a_suite_may_name_a_scenario_by_path(tmp_path, capsys):
     )
     assert main(["compare", "--suite", "s", "--suites-file", str(suites)]) == 0
     assert "1 of 1 expectations met" in capsys.readouterr().err
+
+
+def test_run_member_k_reproduces_member_k_of_compare(tmp_path):
+    js, metrics = tmp_path / "c.json", tmp_path / "m.json"
+    args = ["--controllers", "paper_tc", "--members", "4", "--chunk", "3", *SHORT]
+    assert main(["compare", "wet_patch", *args, "--json", str(js)]) == 0
+    run = ["run", "wet_patch", "--controller", "paper_tc", "--member", "3", "--no-rrd"]
+    assert main([*run, *SHORT, "--metrics", str(metrics)]) == 0
+    got = json.loads(metrics.read_text())
+    want = json.loads(js.read_text())["wet_patch"]["paper_tc"]["members"][3]
+    assert got["member"] == 3
+    _same(
+        {k: v for k, v in got["metrics"].items() if k != "wall_time_s"},
+        {k: v for k, v in want.items() if k != "wall_time_s"},
+    )
+    nominal = json.loads(js.read_text())["wet_patch"]["paper_tc"]["members"][0]
+    assert got["metrics"]["rms_position_error_m"] != nominal["rms_position_error_m"]
+    assert main([*run[:-2], "--member", "-1", "--no-rrd", *SHORT]) == 2

@@ -43,12 +43,11 @@ def _controllers(args: argparse.Namespace, suite: Any) -> list[str]:
 def cmd_compare(args: argparse.Namespace) -> int:
     """``wmr-mj compare``: ensembles, tables, JSON, recordings, plot, and a suite's gate."""
     from ..atomic import write_text
+    from ..experiments.engine import LocalEngine
     from ..experiments.report import ensemble_table, markdown_report
-    from ..experiments.results import any_diverged, compare_results, member_metrics
-    from ..experiments.results import run_ensembles
+    from ..experiments.results import any_diverged, compare_results, member_metrics, run_ensembles
     from ..experiments.suites import load_suite, suites_file
     from ..scenario import load_scenario, resolve
-    from ..experiments.engine import LocalEngine
 
     if args.suites_file and not args.suite:
         raise InputError("--suites-file: goes with --suite NAME")

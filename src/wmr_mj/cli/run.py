@@ -38,9 +38,13 @@ def cmd_run(args: argparse.Namespace) -> int:
     from ..scenario import load_scenario, resolve
 
     scenario = load_scenario(args.scenario, set_overrides(args.set))
+    if args.member:
+        from ..experiments.ensemble import member
+
+        scenario = member(scenario, args.member)
     name = scenario.controller.kind if args.controller is None else args.controller
     registry.get(name)
-    stem = f"{scenario.name}_{name}"
+    stem = f"{scenario.name}_{name}" + (f"_m{args.member}" if args.member else "")
     rrd_label = "--rrd" if args.rrd is not None else "--rrd (default under --out)"
     metrics_label = "--metrics" if args.metrics is not None else "--metrics (default under --out)"
     rrd: Any = args.rrd
@@ -86,6 +90,7 @@ def _finish(
                 "scenario": scenario.name,
                 "source": scenario.source,
                 "controller": name,
+                "member": scenario.member,
                 "diverged_reason": run.diverged_reason,
                 "metrics": run.metrics,
             }
@@ -109,6 +114,13 @@ def add_run_parser(sub: Any) -> None:
     run = sub.add_parser("run", help="run one scenario with one controller")
     run.add_argument("scenario", help="a scenario .toml path or a bundled scenario's name")
     run.add_argument("--controller", help="controller name (default: the scenario's)")
+    run.add_argument(
+        "--member",
+        type=int,
+        default=0,
+        metavar="K",
+        help="run member K of the scenario's ensemble (default: 0, the scenario itself)",
+    )
     run.add_argument(
         "--set",
         action="append",
