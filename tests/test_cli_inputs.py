@@ -169,7 +169,7 @@ SUITE_HEAD = '[s]\nscenarios = ["dry_circle"]\ncontrollers = ["paper"]\n[[s.expe
 BAD_SUITES = [
     (
         'scenario = "dry_circle"\ncontroller = "paper"\nmetric = "diverged"\nwhy = "w"\n',
-        "s.expect[0]: expected exactly one of max, equals, baseline, got none",
+        "s.expect[0]: expected exactly one of max, rate_max, diff_max, win_rate_min, got none",
     ),
     (
         'scenario = "dry_circle"\ncontroller = "paper"\nmetric = "diverged"\nwhy = "w"\n'

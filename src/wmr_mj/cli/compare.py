@@ -70,6 +70,12 @@ def cmd_compare(args: argparse.Namespace) -> int:
     overrides = {**(suite.overrides() if suite else {}), **set_overrides(args.set)}
     scenarios = [load_scenario(ref, overrides) for ref in refs]  # every input checked first
     names = [s.name for s in scenarios]
+    for i, name in enumerate(names):
+        if name in names[:i]:
+            raise InputError(
+                f"{refs[i]}: name {name!r} is also the name of {refs[names.index(name)]}; "
+                "results are keyed by name, so give each scenario its own name"
+            )
     rrds: list[tuple[str, Any]] = [("--rrd", args.rrd)]
     if args.rrd is not None and len(refs) > 1:  # one recording per scenario, see below
         rrd0 = Path(args.rrd)
