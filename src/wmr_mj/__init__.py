@@ -25,8 +25,8 @@ from .errors import InputError, ParamError, WmrError
 
 if TYPE_CHECKING:
     from .control.registry import controllers
-    from .experiments.ensemble import ensemble
     from .control.registry import register as register_controller
+    from .experiments.ensemble import ensemble
     from .scenario import Scenario, load_scenario
     from .sim import CHANNELS, Run, simulate, simulate_batch
 

@@ -83,12 +83,17 @@ class Chunk:
 
 
 def simulate_chunk(chunk: Chunk) -> list[MemberRun]:
-    """Simulate a chunk's members in order (a picklable top-level function for engines)."""
-    from ..sim import simulate
+    """Simulate a chunk's members as one batch (a picklable top-level function for engines).
+
+    A member's numbers do not depend on the batch it runs in (``simulate_batch``'s
+    contract), so chunking changes the cost, never the results.
+    """
+    from ..sim import simulate_batch
 
     out = []
-    for s in chunk.scenarios:
-        run = simulate(s, chunk.controller)
+    for s, run in zip(
+        chunk.scenarios, simulate_batch(chunk.scenarios, chunk.controller), strict=True
+    ):
         path = None
         if chunk.paths:
             path = np.stack([run.trace["x"][::PATH_EVERY], run.trace["y"][::PATH_EVERY]], 1)
