@@ -5,6 +5,7 @@ from __future__ import annotations
 import contextlib
 import json
 import os
+import shlex
 import shutil
 import subprocess
 import sys
@@ -150,15 +151,19 @@ def xvfb():
 
 
 def test_view_under_xvfb_shows_the_scene_and_writes_outputs(xvfb, tmp_path):
-    rrd, metrics = tmp_path / "v.rrd", tmp_path / "v.json"
-    env = {**os.environ, "DISPLAY": xvfb}
-    argv = ["view", "dry_circle", "--set", "duration=2.5", "--set", "eval_window=[0, 2.5]"]
+    """The README's ``view`` command, shortened to 2.5 s, with a screenshot while it runs."""
+    from test_watch_cli import watching_commands
+
+    (command,) = [c for c in watching_commands() if c.startswith("wmr-mj view ")]
+    argv = [*shlex.split(command)[1:], "--set", "duration=2.5", "--set", "eval_window=[0, 2.5]"]
+    rrd, metrics = tmp_path / argv[argv.index("--rrd") + 1], tmp_path / "v.json"
     proc = subprocess.Popen(
-        [*WMR_MJ, *argv, "--rrd", str(rrd), "--metrics", str(metrics)],
+        [*WMR_MJ, *argv, "--metrics", str(metrics)],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
-        env=env,
+        env={**os.environ, "DISPLAY": xvfb, "PYTHONFAULTHANDLER": "1"},
+        cwd=tmp_path,
     )
     opened = threading.Event()
     err: list[str] = []
@@ -188,7 +193,6 @@ def test_view_under_xvfb_shows_the_scene_and_writes_outputs(xvfb, tmp_path):
     r, g, b = (img[..., i].astype(int) for i in range(3))
     orange = (r > 200) & (g > 90) & (g < 200) & (b < 90)
     assert orange.sum() > 50  # the reference path is drawn
-    assert "ran to t = 2.5 s" in out
+    assert "icy_patch / uncompensated: ran to t = 2.5 s" in out
     assert json.loads(metrics.read_text())["metrics"]["sim_time_s"] == pytest.approx(2.5)
     assert rrd.stat().st_size > 0
-    assert Path(rrd).exists()

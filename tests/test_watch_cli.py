@@ -2,10 +2,15 @@
 
 from __future__ import annotations
 
+import re
+import shlex
+import urllib.request
+from pathlib import Path
+
 import pytest
 from rerun.chunk import RrdReader
 
-from rerun_server import grpc_server, wait_stable
+from rerun_server import free_port, grpc_server, wait_stable
 from wmr_mj.cli import main
 
 pytestmark = pytest.mark.filterwarnings("ignore:RRD file has no footer")
@@ -76,3 +81,69 @@ def test_each_viewing_flag_is_in_help(capsys):
         text = capsys.readouterr().out
         for flag in flags:
             assert flag in text, (command, flag)
+
+
+# ------------------------------------------------------------------ the README's commands
+
+README = (Path(__file__).resolve().parents[1] / "README.md").read_text(encoding="utf-8")
+
+
+def watching_commands() -> list[str]:
+    section = README.split("## Watching a run", 1)[1].split("\n## ", 1)[0]
+    (block,) = re.findall(r"```sh\n(.*?)```", section, flags=re.S)
+    return [line.split("  #")[0].strip() for line in block.splitlines() if line.strip()]
+
+
+def test_the_readme_has_a_command_for_each_flag():
+    text = " ".join(watching_commands())
+    for flag in ("--spawn", "--connect", "--serve-web", "--camera", "--rrd", "compare", "view"):
+        assert flag in text, flag
+
+
+@pytest.mark.parametrize("command", watching_commands())
+def test_readme_watching_command_runs(command, tmp_path, monkeypatch, capsys):
+    """Each command as written, shortened to 0.5 s (and small frames) so the suite stays fast.
+
+    ``--spawn`` starts a headless ``rerun --serve-grpc`` where the viewer would listen;
+    ``--serve-web`` is fetched over HTTP while it serves; ``view`` runs under Xvfb.
+    """
+    from wmr_mj.viz import live
+
+    monkeypatch.chdir(tmp_path)
+    argv = shlex.split(command)[1:] + SHORT
+    if "--camera" in argv:
+        argv += ["--camera-size", "96x64"]
+    if argv[0] == "view":
+        pytest.skip("run under Xvfb by tests/test_viewer.py")
+    save = tmp_path / "got.rrd"
+    with grpc_server(save) as url:
+        port = int(url.rsplit(":", 1)[1].split("/")[0])
+        argv = [a.replace("127.0.0.1:9876", f"127.0.0.1:{port}") for a in argv]
+        spawned: list[int] = []
+        monkeypatch.setattr(live, "SPAWN_PORT", port)
+        monkeypatch.setattr(live.rr, "spawn", lambda port, **kw: spawned.append(port))
+        web, grpc = free_port(), free_port()
+        monkeypatch.setattr(live, "WEB_PORT", web)
+        monkeypatch.setattr(live, "GRPC_PORT", grpc)
+        served: list[str] = []
+
+        def fetch(session) -> None:  # instead of serving until Ctrl-C
+            if session.web_url is None:
+                return
+            with urllib.request.urlopen(f"http://127.0.0.1:{web}/", timeout=30) as page:
+                served.append(page.read(200).decode("utf-8", "replace"))
+
+        monkeypatch.setattr(live.LiveSession, "wait", fetch)
+        assert main(argv) == 0, command
+        if "--spawn" in argv or "--connect" in argv:
+            wait_stable(save)
+            assert "/paper/trace/v" in entities(save)
+    if "--spawn" in argv:
+        assert spawned == [port]
+    if "--serve-web" in argv:
+        assert served and "<" in served[0]  # the web viewer's page
+    if "--rrd" in argv:
+        rrd = Path(argv[argv.index("--rrd") + 1])
+        assert rrd.is_file()
+        if "--camera" in argv:
+            assert "/paper/camera" in entities(rrd)

@@ -45,8 +45,12 @@ if TYPE_CHECKING:
     from ..sim import Run
     from .camera import CameraObserver
 
-DEFAULT_URL = "rerun+http://127.0.0.1:9876/proxy"
-"""Where ``--connect`` without a URL streams to (a viewer on this machine, Rerun's default)."""
+SPAWN_PORT = 9876
+"""gRPC port of a spawned viewer (Rerun's default)."""
+GRPC_PORT = 9877
+"""gRPC port of the server ``serve_web`` hosts (beside a spawned viewer's)."""
+WEB_PORT = 9090
+"""HTTP port of the web viewer (Rerun's default)."""
 
 BLOCK_S = 0.25
 """Simulated seconds of a live block (at least)."""
@@ -71,18 +75,18 @@ class LiveOptions:
         spawn: start a native Rerun viewer and stream to it.
         connect: URL of a running viewer or gRPC server (``rerun+http://HOST:PORT/proxy``).
         serve_web: host a gRPC server on 127.0.0.1 and serve the web viewer for it.
-        port: the spawned viewer's gRPC port.
-        grpc_port: the gRPC server's port for ``serve_web``.
-        web_port: the web viewer's HTTP port for ``serve_web``.
+        port: the spawned viewer's gRPC port (None: :data:`SPAWN_PORT`).
+        grpc_port: the gRPC server's port for ``serve_web`` (None: :data:`GRPC_PORT`).
+        web_port: the web viewer's HTTP port for ``serve_web`` (None: :data:`WEB_PORT`).
 
     """
 
     spawn: bool = False
     connect: str | None = None
     serve_web: bool = False
-    port: int = 9876
-    grpc_port: int = 9877
-    web_port: int = 9090
+    port: int | None = None
+    grpc_port: int | None = None
+    web_port: int | None = None
 
     @property
     def enabled(self) -> bool:
@@ -114,25 +118,22 @@ class LiveSession:
         self.web_url: str | None = None
         sinks: list[Any] = []
         if options.spawn:
+            port = options.port or SPAWN_PORT
             rr.spawn(
-                port=options.port,
-                connect=False,
-                executable_path=_rerun_executable(),
-                recording=self.rec,
+                port=port, connect=False, executable_path=_rerun_executable(), recording=self.rec
             )
-            sinks.append(rr.GrpcSink(f"rerun+http://127.0.0.1:{options.port}/proxy"))
+            sinks.append(rr.GrpcSink(f"rerun+http://127.0.0.1:{port}/proxy"))
         if options.connect is not None:
             sinks.append(rr.GrpcSink(options.connect))
         server = None
         if options.serve_web:
-            server = rr.GrpcServerSink(bind_ip="127.0.0.1", port=options.grpc_port)
+            server = rr.GrpcServerSink(bind_ip="127.0.0.1", port=options.grpc_port or GRPC_PORT)
             sinks.append(server)
         self.rec.set_sinks(*sinks)
         if server is not None:
-            rr.serve_web_viewer(
-                web_port=options.web_port, open_browser=False, connect_to=server.uri
-            )
-            self.web_url = f"http://127.0.0.1:{options.web_port}/?url={server.uri}"
+            web_port = options.web_port or WEB_PORT
+            rr.serve_web_viewer(web_port=web_port, open_browser=False, connect_to=server.uri)
+            self.web_url = f"http://127.0.0.1:{web_port}/?url={server.uri}"
 
     def wait(self) -> None:
         """Keep serving the web viewer until Ctrl-C (no-op unless ``serve_web``)."""

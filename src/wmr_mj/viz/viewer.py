@@ -94,6 +94,7 @@ class ViewerObserver:
         self._on_open = on_open
         self._path = path_points(scenario)
         self._handle: Any = None
+        self._threads: list[threading.Thread] = []
         self._lock = threading.Lock()
         self._clock = (0.0, 0.0)  # (wall, simulated) at the last change of speed or pause
 
@@ -118,7 +119,11 @@ class ViewerObserver:
             import mujoco.viewer
 
             launch = mujoco.viewer.launch_passive
+        before = set(threading.enumerate())
         self._handle = handle = launch(plant.model, plant.data, key_callback=self.key)
+        # The viewer's own thread: joined on close, so it has torn its GL context down before
+        # the interpreter exits (killing it mid-teardown can crash the process).
+        self._threads = [t for t in threading.enumerate() if t not in before]
         with handle.lock():
             scn = handle.user_scn
             if scn is not None:
@@ -165,7 +170,10 @@ class ViewerObserver:
         return False
 
     def close(self) -> None:
-        """Close the window (if it is still open)."""
+        """Close the window (if it is still open) and wait for the viewer's thread to end."""
         if self._handle is not None:
             self._handle.close()
             self._handle = None
+        for thread in self._threads:
+            thread.join(timeout=10.0)
+        self._threads = []
