@@ -94,3 +94,4 @@ def test_gather_gives_a_float_for_one_member_and_an_array_for_more() -> None:
     assert ops.gather([True]) is True
     np.testing.assert_array_equal(ops.gather([1, 2]), [1.0, 2.0])
     assert ops.gather([True, False]).dtype == bool
+    assert ops.gather([False, False]) is False  # a switch off for the whole batch

@@ -127,24 +127,31 @@ def arctan2(y: Value, x: Value) -> Value:
     return float(np.arctan2(y, x))
 
 
+def any_true(x: Value) -> bool:
+    """Whether any member's ``x`` holds (lets a law skip a correction no member needs)."""
+    return bool(x.any()) if isinstance(x, np.ndarray) else bool(x)
+
+
 def logical_not(x: Value) -> Value:
     """``not x`` for a bool or a bool array."""
     return np.logical_not(x) if isinstance(x, np.ndarray) else not x
 
 
 def gather(values: Sequence[Any]) -> Value:
-    """One value a member: the value itself for a batch of one, else a (B,) array.
+    """One value a member: a float for a batch of one, else a (B,) array.
 
     Args:
         values: a number (or bool) per member.
 
     Returns:
-        ``values[0]`` as a Python float (bool stays bool) when there is one member, else an
-        array of ``float64`` (``bool`` for bools).
+        ``values[0]`` as a Python float when there is one member, else a float64 array.
+        Bools stay a Python bool when every member has the same one (a switch that is on or
+        off for the whole batch costs nothing), else a bool array.
     """
-    if len(values) == 1:
-        v = values[0]
-        return v if isinstance(v, bool) else float(v)
-    if all(isinstance(v, bool) for v in values):
+    if all(isinstance(v, bool | np.bool_) for v in values):
+        if all(v == values[0] for v in values):
+            return bool(values[0])
         return np.array(values, dtype=bool)
+    if len(values) == 1:
+        return float(values[0])
     return np.array(values, dtype=np.float64)

@@ -84,22 +84,33 @@ def projected_step(
 
     """
     tent = phi_hat + dt * psi
-    c_lo = 1.0 - phi_hat / phi_min
-    up = tent + dt * c_lo * c_lo * (1.0 + psi * psi)
-    up = ops.where(phi_min < up, phi_min, up)  # min(up, phi_min)
-    up = ops.where(up > tent, up, tent)  # max(tent, up)
-    c_hi = 1.0 - phi_hat / phi_max
-    down = tent - dt * c_hi * c_hi * (1.0 + psi * psi)
-    down = ops.where(phi_max > down, phi_max, down)  # max(down, phi_max)
-    down = ops.where(down < tent, down, tent)  # min(tent, down)
-    new = ops.where(phi_hat <= phi_min, up, ops.where(phi_hat >= phi_max, down, tent))
+    new = tent
+    # The corrections act only at the bounds; computed only when a member is there (the
+    # result is the same: ``where`` with no member selected keeps ``tent``).
+    at_min = phi_hat <= phi_min
+    if ops.any_true(at_min):
+        c_lo = 1.0 - phi_hat / phi_min
+        up = tent + dt * c_lo * c_lo * (1.0 + psi * psi)
+        up = ops.where(phi_min < up, phi_min, up)  # min(up, phi_min)
+        up = ops.where(up > tent, up, tent)  # max(tent, up)
+        new = ops.where(at_min, up, new)
+    at_max = (phi_hat >= phi_max) & ops.logical_not(at_min)
+    if ops.any_true(at_max):
+        c_hi = 1.0 - phi_hat / phi_max
+        down = tent - dt * c_hi * c_hi * (1.0 + psi * psi)
+        down = ops.where(phi_max > down, phi_max, down)  # max(down, phi_max)
+        down = ops.where(down < tent, down, tent)  # min(tent, down)
+        new = ops.where(at_max, down, new)
     lo = (1.0 - _SQRT2_HALF) * phi_min
     hi = (1.0 + _SQRT2_HALF) * phi_max
     below, above = new < lo, new > hi
-    bad = ~ops.isfinite(new) if ops.is_array(new) else not math.isfinite(new)
+    bad = ops.logical_not(ops.isfinite(new))
+    hit = below | above | bad
+    if not ops.any_true(hit):
+        return new, hit
     # nan psi: keep the estimate rather than poison it
     out = ops.where(below, lo, ops.where(above, hi, ops.where(bad, phi_hat, new)))
-    return out, below | above | bad
+    return out, hit
 
 
 class AdaptiveLaw:
@@ -159,6 +170,10 @@ class AdaptiveLaw:
         dt = self._dt
         m_hat, hit_m = projected_step(self.m_hat, -g * dv_c * e_1, dt, self._m_min, self._m_max)
         I_hat, hit_I = projected_step(self.I_hat, -g * domega_c * e_2, dt, self._I_min, self._I_max)
+        if active is True:
+            self.m_hat, self.I_hat = m_hat, I_hat
+            self.clamps = self.clamps + hit_m + hit_I
+            return
         self.m_hat = ops.where(active, m_hat, self.m_hat)
         self.I_hat = ops.where(active, I_hat, self.I_hat)
         self.clamps = self.clamps + ops.where(active, hit_m + hit_I, 0)
