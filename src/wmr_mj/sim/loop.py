@@ -181,22 +181,53 @@ def _run_group(
     else:
         traces, reasons, physics = _run_many(scenarios, names, plant, refs, progress)
     wall = (time.perf_counter() - wall0) / len(scenarios)  # the batch's wall time, shared
-    runs = []
-    for s, name, trace, reason, steps in zip(
-        scenarios, names, traces, reasons, physics, strict=True
-    ):
-        m = metrics_mod.compute(
-            trace,
-            eval_window=s.eval_window,
-            control_dt=dt,
-            torque_limit=s.robot.torque_limit,
-            settling_threshold=s.settling_threshold,
-            diverged=reason is not None,
-            wall_time_s=wall,
-            physics_steps=steps,
+    metrics = _metrics(scenarios, traces, reasons, physics, wall)
+    return [
+        Run(s, name, trace, m, reason)
+        for s, name, trace, m, reason in zip(
+            scenarios, names, traces, metrics, reasons, strict=True
         )
-        runs.append(Run(s, name, trace, m, reason))
-    return runs
+    ]
+
+
+def _settings(s: Scenario) -> tuple[Any, ...]:
+    return (s.eval_window, s.plant.control_dt, s.robot.torque_limit, s.settling_threshold)
+
+
+def _metrics(
+    scenarios: list[Scenario],
+    traces: list[dict[str, np.ndarray]],
+    reasons: list[str | None],
+    physics: list[int],
+    wall: float,
+) -> list[dict[str, float | bool]]:
+    """Each member's metrics; members of one length and settings together, over (B, n)."""
+    groups: dict[tuple[Any, ...], list[int]] = {}
+    for i, (s, trace) in enumerate(zip(scenarios, traces, strict=True)):
+        groups.setdefault((len(trace["t"]), *_settings(s)), []).append(i)
+    out: list[dict[str, float | bool]] = [{} for _ in scenarios]
+    for (_, window, dt, limit, settling), idx in groups.items():
+        stacked = {c: np.stack([traces[i][c] for i in idx]) for c in _METRIC_CHANNELS}
+        got = metrics_mod.compute_batch(
+            stacked,
+            eval_window=window,
+            control_dt=dt,
+            torque_limit=limit,
+            settling_threshold=settling,
+            diverged=[reasons[i] is not None for i in idx],
+            wall_time_s=[wall] * len(idx),
+            physics_steps=[physics[i] for i in idx],
+        )
+        for i, m in zip(idx, got, strict=True):
+            out[i] = m
+    return out
+
+
+_METRIC_CHANNELS = (
+    "t", "x", "y", "x_r", "y_r", "e_theta", "tau_L", "tau_R",
+    "slip_L", "slip_R", "slip_L_hat", "slip_R_hat",
+)  # fmt: skip
+"""The channels the metrics read."""
 
 
 def _flush(buf: np.ndarray, block: list[float], k0: int) -> int:
