@@ -64,8 +64,8 @@ def members(name: str, count: int, duration: float) -> list[Scenario]:
     ]
 
 
-def bare_per_step(scenario: Scenario, repeats: int) -> float:
-    """Best time of one bare ``mj_step`` (s) replaying the closed loop's torques."""
+def bare_timer(scenario: Scenario) -> tuple[Any, int]:
+    """A timer of bare ``mj_step`` replaying the closed loop's torques, and its step count."""
     run = wmr_mj.simulate(scenario)
     taus = list(zip(run.trace["tau_L"].tolist(), run.trace["tau_R"].tolist(), strict=True))
     plant: Any = build_plant(scenario)
@@ -73,8 +73,8 @@ def bare_per_step(scenario: Scenario, repeats: int) -> float:
     data = mujoco.MjData(model)
     sub = round(scenario.plant.control_dt / scenario.plant.physics_dt)
     step = mujoco.mj_step
-    best = float("inf")
-    for _ in range(repeats):
+
+    def timer() -> float:
         mujoco.mj_copyData(data, model, plant.data)
         ctrl = data.ctrl
         start = time.perf_counter()
@@ -82,32 +82,33 @@ def bare_per_step(scenario: Scenario, repeats: int) -> float:
             ctrl[0] = tau_L
             ctrl[1] = tau_R
             step(model, data, sub)
-        best = min(best, time.perf_counter() - start)
-    return best / (sub * len(taus))
+        return time.perf_counter() - start
+
+    return timer, sub * len(taus)
 
 
-def loop_per_step(batch: Sequence[Scenario], repeats: int) -> dict[str, float]:
-    """Best loop time per robot-step (s), and the build time per member (s)."""
-    best, build = float("inf"), float("inf")
-    for _ in range(repeats):
-        start = time.perf_counter()
-        runs = wmr_mj.simulate_batch(batch)
-        total = time.perf_counter() - start
-        loop = sum(float(r.metrics["wall_time_s"]) for r in runs)
-        steps = sum(float(r.metrics["physics_steps"]) for r in runs)
-        best = min(best, loop / steps)
-        build = min(build, (total - loop) / len(batch))
-    return {"per_step_s": best, "build_per_member_s": build}
+def loop_once(batch: Sequence[Scenario]) -> tuple[float, float]:
+    """One run of the batch: loop time per robot-step (s) and build time per member (s)."""
+    start = time.perf_counter()
+    runs = wmr_mj.simulate_batch(batch)
+    total = time.perf_counter() - start
+    loop = sum(float(r.metrics["wall_time_s"]) for r in runs)
+    steps = sum(float(r.metrics["physics_steps"]) for r in runs)
+    return loop / steps, (total - loop) / len(batch)
 
 
 def side_by_side(name: str, count: int, duration: float, repeats: int) -> dict[str, float]:
-    """Loop against bare for ``count`` members of ``name``."""
+    """Loop against bare for ``count`` members of ``name``, interleaved, best of ``repeats``."""
     batch = members(name, count, duration)
-    bare = bare_per_step(batch[0], repeats)
-    loop = loop_per_step(batch, repeats)
-    out = {"members": count, "bare_us": bare * 1e6, "loop_us": loop["per_step_s"] * 1e6}
-    out["ratio"] = loop["per_step_s"] / bare
-    out["build_ms_per_member"] = loop["build_per_member_s"] * 1e3
+    timer, steps = bare_timer(batch[0])
+    bare = loop = build = float("inf")
+    for _ in range(repeats):  # taking turns: load from other processes hits both alike
+        bare = min(bare, timer() / steps)
+        per_step, per_member = loop_once(batch)
+        loop, build = min(loop, per_step), min(build, per_member)
+    out = {"members": count, "bare_us": bare * 1e6, "loop_us": loop * 1e6}
+    out["ratio"] = loop / bare
+    out["build_ms_per_member"] = build * 1e3
     print(
         f"  {name} x{count}: bare {out['bare_us']:.2f} us/step, loop {out['loop_us']:.2f} "
         f"us/robot-step = {out['ratio']:.2f}x bare (build {out['build_ms_per_member']:.0f} ms "
