@@ -65,6 +65,19 @@ def test_bad_viewing_flags_are_one_line_and_exit_2(tmp_path, capsys, extra, mess
     assert not rrd.exists()
 
 
+def test_live_targets_are_checked_before_the_run(tmp_path, capsys, monkeypatch):
+    rrd = tmp_path / "x.rrd"
+    url = f"rerun+http://127.0.0.1:{free_port()}/proxy"  # nothing listens there
+    assert main(["run", "dry_circle", *SHORT, "--rrd", str(rrd), "--connect", url]) == 2
+    err = capsys.readouterr().err
+    assert f"--connect {url}: nothing accepts connections" in err and err.count("\n") == 1
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    assert main(["run", "dry_circle", *SHORT, "--rrd", str(rrd), "--spawn"]) == 2
+    assert "--spawn: no display to open a Rerun viewer on" in capsys.readouterr().err
+    assert not rrd.exists()
+
+
 def test_a_camera_needs_a_mujoco_plant(tmp_path, capsys):
     argv = ["run", "paper_ideal", "--set", "duration=0.2", "--set", "eval_window=[0, 0.2]"]
     assert main([*argv, "--no-rrd", "--out", str(tmp_path), "--camera", "chase"]) == 2
@@ -122,6 +135,7 @@ def test_readme_watching_command_runs(command, tmp_path, monkeypatch, capsys):
         spawned: list[int] = []
         monkeypatch.setattr(live, "SPAWN_PORT", port)
         monkeypatch.setattr(live.rr, "spawn", lambda port, **kw: spawned.append(port))
+        monkeypatch.setenv("DISPLAY", ":0")  # the stand-in viewer needs none
         web, grpc = free_port(), free_port()
         monkeypatch.setattr(live, "WEB_PORT", web)
         monkeypatch.setattr(live, "GRPC_PORT", grpc)
@@ -147,3 +161,25 @@ def test_readme_watching_command_runs(command, tmp_path, monkeypatch, capsys):
         assert rrd.is_file()
         if "--camera" in argv:
             assert "/paper/camera" in entities(rrd)
+
+
+def test_compare_films_every_controller_into_its_recording(tmp_path, capsys):
+    rrd = tmp_path / "cmp.rrd"
+    argv = ["compare", "icy_patch", "--controllers", "paper,uncompensated", *SHORT]
+    argv += ["--workers", "1", "--rrd", str(rrd), "--camera", "top", "--camera-size", "64x48"]
+    assert main(argv) == 0
+    ents = entities(rrd)
+    assert {"/paper/camera", "/uncompensated/camera"} <= ents
+    from test_recording import blueprint_names
+
+    names = blueprint_names(rrd)
+    assert names["Camera top (paper)"] == "/paper/camera"
+    assert names["Camera top (uncompensated)"] == "/uncompensated/camera"
+
+
+def test_frames_need_somewhere_to_go(tmp_path, capsys):
+    argv = ["run", "dry_circle", *SHORT, "--no-rrd", "--out", str(tmp_path), "--camera", "top"]
+    assert main(argv) == 2
+    assert "--camera: the frames go into a recording" in capsys.readouterr().err
+    assert main(["compare", "dry_circle", *SHORT, "--camera", "top"]) == 2
+    assert "--camera: the frames go into a recording" in capsys.readouterr().err

@@ -85,9 +85,13 @@ def cmd_compare(args: argparse.Namespace) -> int:
         [("--report", args.report), ("--json", args.json), ("--plot", args.plot), *rrds], inputs
     )
     rrd = Path(args.rrd) if args.rrd is not None else None
-    from .watch import live_options, stream_runs
+    from .watch import camera_request, film, live_options, stream_runs
 
     live = live_options(args)
+    cameras = [camera_request(args, s) for s in scenarios]  # every scenario checked
+    camera = cameras[0]
+    if camera is not None and rrd is None and live is None:
+        raise InputError("--camera: the frames go into a recording; add --rrd or a live flag")
     with progress("compare") as bar:
         runs = run_ensembles(
             scenarios,
@@ -95,7 +99,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
             members=args.members,
             engine=LocalEngine(args.workers),
             chunk=args.chunk,
-            keep_nominal=rrd is not None or live is not None,
+            keep_nominal=rrd is not None or live is not None or camera is not None,
             on_done=lambda done, total: bar(done / total),
         )
     results = compare_results(member_metrics(runs))
@@ -109,9 +113,11 @@ def cmd_compare(args: argparse.Namespace) -> int:
         write_text(report, markdown_report(results, title, failures))
     if json_path is not None:
         write_text(json_path, to_json(results))
+    nominal = [ms[0].run for per in runs.values() for ms in per.values()]
+    footage = film(camera, nominal)
     if rrd is not None:
-        _write_recordings(rrd, runs)
-    stream_runs(live, [ms[0].run for per in runs.values() for ms in per.values()])
+        _write_recordings(rrd, runs, footage)
+    stream_runs(live, nominal, footage)
     if plot is not None:
         from ..experiments.plots import member_plot
 
@@ -130,15 +136,17 @@ def cmd_compare(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def _write_recordings(rrd: Path, runs: Any) -> None:
+def _write_recordings(rrd: Path, runs: Any, footage: Any) -> None:
     from ..viz import write_recording
 
     nominal = {s: [ms[0].run for ms in per.values()] for s, per in runs.items()}
     if len(nominal) == 1:
-        write_recording(rrd, next(iter(nominal.values())))
+        per = next(iter(nominal.values()))
+        write_recording(rrd, per, footage=[footage.get(id(r)) for r in per])
     else:
         for name, per in nominal.items():
-            write_recording(rrd.with_name(f"{rrd.stem}_{name}{rrd.suffix}"), per)
+            path = rrd.with_name(f"{rrd.stem}_{name}{rrd.suffix}")
+            write_recording(path, per, footage=[footage.get(id(r)) for r in per])
 
 
 def add_compare_parser(sub: Any) -> None:
@@ -173,5 +181,5 @@ def add_compare_parser(sub: Any) -> None:
     p.add_argument("--plot", help="PNG of every member's error per controller (extra: plots)")
     from .watch import add_watch_args
 
-    add_watch_args(p, camera=False)
+    add_watch_args(p, camera=True)
     p.set_defaults(func=cmd_compare)

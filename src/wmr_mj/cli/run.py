@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
+from ..errors import InputError
 from .common import (
     EXIT_FAILED,
     EXIT_OK,
@@ -59,6 +60,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     rrd_path, metrics_path = check_outputs([(rrd_label, rrd), (metrics_label, metrics)], inputs)
     assert metrics_path is not None
     live, camera = live_options(args), camera_request(args, scenario)
+    if camera is not None and rrd_path is None and live is None:
+        raise InputError("--camera: the frames go into a recording; drop --no-rrd or go live")
     from ..sim import simulate
 
     with watching(live, camera, scenario, name) as watch:

@@ -10,9 +10,11 @@ run starts.
 from __future__ import annotations
 
 import argparse
+import os
 import re
+import socket
 import sys
-from collections.abc import Iterator
+from collections.abc import Iterator, Mapping, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
@@ -79,10 +81,17 @@ def live_options(args: argparse.Namespace) -> LiveOptions | None:
     from ..viz.live import LiveOptions
 
     url = getattr(args, "connect", None)
-    if url is not None and not _URL.match(url):
+    if url is not None:
+        if not _URL.match(url):
+            raise InputError(
+                f"--connect {url}: expected a Rerun URL such as {DEFAULT_URL} (scheme rerun, "
+                "rerun+http or rerun+https, path /proxy)"
+            )
+        _check_listening(url)
+    if getattr(args, "spawn", False) and _no_display():
         raise InputError(
-            f"--connect {url}: expected a Rerun URL such as {DEFAULT_URL} (scheme rerun, "
-            "rerun+http or rerun+https, path /proxy)"
+            "--spawn: no display to open a Rerun viewer on (DISPLAY is not set); "
+            "use --serve-web or --connect URL"
         )
     options = LiveOptions(
         spawn=bool(getattr(args, "spawn", False)),
@@ -90,6 +99,29 @@ def live_options(args: argparse.Namespace) -> LiveOptions | None:
         serve_web=bool(getattr(args, "serve_web", False)),
     )
     return options if options.enabled else None
+
+
+def _no_display() -> bool:
+    return sys.platform.startswith("linux") and not (
+        os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
+    )
+
+
+def _check_listening(url: str) -> None:
+    """Refuse a ``--connect`` URL where nothing accepts a connection (checked before the run)."""
+    hostport = url.split("://", 1)[1].split("/", 1)[0]
+    host, _, port_text = hostport.rpartition(":")
+    default = 443 if url.startswith("rerun+https") else 9876
+    host, port = (host, int(port_text)) if port_text.isdigit() else (hostport, default)
+    try:
+        with socket.create_connection((host.strip("[]"), port), timeout=3.0):
+            pass
+    except OSError as exc:
+        why = exc.strerror or str(exc)
+        raise InputError(
+            f"--connect {url}: nothing accepts connections at {host}:{port} ({why}); start a "
+            "viewer first (rerun) or a server (rerun --serve-grpc)"
+        ) from None
 
 
 @dataclass(frozen=True)
@@ -168,6 +200,51 @@ class Watching:
             self.session.wait()
 
 
+def make_camera(camera: CameraRequest, scenario: Scenario, controller: str) -> CameraObserver:
+    """The camera observer of a request; ``top`` frames the reference path and patches."""
+    from ..sim import Run
+    from ..viz.camera import CameraObserver
+    from ..viz.layout import extent, plan
+    from ..viz.live import reference_trace
+
+    (group,) = plan([Run(scenario, controller, reference_trace(scenario))])
+    return CameraObserver(
+        scenario,
+        camera.name,
+        fps=camera.fps,
+        width=camera.width,
+        height=camera.height,
+        extent=extent(group),
+    )
+
+
+def film(camera: CameraRequest | None, runs: Sequence[Run]) -> dict[int, Footage]:
+    """``compare --camera``: frames of finished runs, keyed by ``id(run)``.
+
+    The runs ran in worker processes, where nothing renders; each is run once more here with
+    the camera. The loop is deterministic, so it is the same run: checked sample by sample.
+
+    Raises:
+        RuntimeError: a run again gave another trace (a bug: the frames would not match).
+
+    """
+    if camera is None:
+        return {}
+    import numpy as np
+
+    from ..sim import simulate
+
+    out: dict[int, Footage] = {}
+    for run in runs:
+        cam = make_camera(camera, run.scenario, run.controller)
+        again = simulate(run.scenario, run.controller, observers=[cam])
+        for c, v in run.trace.items():
+            if not np.array_equal(v, again.trace[c], equal_nan=True):
+                raise RuntimeError(f"{run.scenario.name}/{run.controller}: re-run differs in {c}")
+        out[id(run)] = cam.close()
+    return out
+
+
 @contextmanager
 def watching(
     live: LiveOptions | None,
@@ -208,16 +285,26 @@ def watching(
             w.session.close()
 
 
-def stream_runs(live: LiveOptions | None, runs: list[Run]) -> None:
-    """``compare``: stream finished runs, each controller under its prefix; serve if asked."""
+def stream_runs(
+    live: LiveOptions | None, runs: list[Run], footage: Mapping[int, Footage] | None = None
+) -> None:
+    """``compare``: stream finished runs, each controller under its prefix; serve if asked.
+
+    Args:
+        live: where to stream (None: nothing).
+        runs: the runs.
+        footage: camera frames by ``id(run)`` (from :func:`film`).
+
+    """
     if live is None or not runs:
         return
     from ..viz.live import LiveSession
     from ..viz.record import write_recording
 
     session = LiveSession(live)
+    frames = [(footage or {}).get(id(r)) for r in runs]
     try:
-        write_recording(None, runs, live=session)
+        write_recording(None, runs, live=session, footage=frames)
         print(f"live: {len(runs)} runs streamed", file=sys.stderr)
         session.wait()
     finally:

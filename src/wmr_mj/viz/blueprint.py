@@ -1,8 +1,8 @@
 """The recording's blueprint: map, robot and camera views beside a grid of time-series panels.
 
 Per scenario (one tab each when there are several): a top-down map (a 3D view looking down,
-so y points up), a 3D chase view whose origin is the first run's robot frame, the first
-run's rendered camera frames when there are any (beside the map), and a grid of time-series
+so y points up), a 3D chase view whose origin is the first run's robot frame, the rendered
+camera frames when there are any (beside the map, a tab a filmed run), and a grid of time-series
 panels (:data:`~wmr_mj.viz.layout.PANELS`) overlaying the scenario's controllers. The time
 panel starts collapsed on ``sim_time``.
 """
@@ -86,15 +86,16 @@ def scenario_layout(
         )
     filmed = [s for s in group.slots if s.prefix in cameras]
     if filmed:
-        cams = [
+        views = [
             rrb.Spatial2DView(
                 name=f"Camera {cameras[s.prefix]} ({s.label})",
                 origin=camera_path(s.prefix),
             )
-            for s in filmed[:1]
+            for s in filmed
         ]
+        cams = views[0] if len(views) == 1 else rrb.Tabs(*views)  # one tab a filmed run
         left: rrb.Container = rrb.Vertical(
-            rrb.Horizontal(map_view, *cams), robot_view, row_shares=[3, 2]
+            rrb.Horizontal(map_view, cams), robot_view, row_shares=[3, 2]
         )
     else:
         left = rrb.Vertical(map_view, robot_view, row_shares=[3, 2])

@@ -147,9 +147,17 @@ class LiveSession:
             pass
 
     def close(self) -> None:
-        """Flush what is queued and close every sink."""
-        self.rec.flush(timeout_sec=10.0)
-        self.rec.disconnect()
+        """Flush what is queued and close every sink.
+
+        A viewer that went away (closed by its user, or a spawned one that could not start)
+        is not an error of the run, whose outputs are written: one line on stderr says so.
+        """
+        try:
+            self.rec.flush(timeout_sec=10.0)
+            self.rec.disconnect()
+        except RuntimeError as exc:
+            first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+            print(f"wmr-mj: warning: the live stream was cut: {first}", file=sys.stderr)
 
 
 def reference_trace(scenario: Scenario, spacing: float = 0.02) -> dict[str, np.ndarray]:
