@@ -183,3 +183,19 @@ def test_frames_need_somewhere_to_go(tmp_path, capsys):
     assert "--camera: the frames go into a recording" in capsys.readouterr().err
     assert main(["compare", "dry_circle", *SHORT, "--camera", "top"]) == 2
     assert "--camera: the frames go into a recording" in capsys.readouterr().err
+
+
+def test_frames_render_headless_without_mujoco_gl_set(tmp_path):
+    """No display, no MUJOCO_GL: the command picks EGL (or OSMesa) before importing mujoco."""
+    import os
+    import shutil
+    import subprocess
+    import sys
+
+    env = {k: v for k, v in os.environ.items() if k not in ("MUJOCO_GL", "DISPLAY")}
+    exe = shutil.which("wmr-mj") or str(Path(sys.executable).with_name("wmr-mj"))
+    argv = [exe, "run", "dry_circle", *SHORT, "--rrd", str(tmp_path / "c.rrd")]
+    argv += ["--out", str(tmp_path), "--camera", "top", "--camera-size", "64x48"]
+    done = subprocess.run(argv, capture_output=True, text=True, env=env, timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert "camera top: 6 frames 64x48" in done.stdout

@@ -16,6 +16,7 @@ from .listing import add_list_parser
 from .paper import add_paper_parser
 from .run import add_run_parser
 from .view import add_view_parser
+from .watch import default_gl
 
 
 def make_parser() -> argparse.ArgumentParser:
@@ -37,6 +38,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``wmr-mj``; returns the exit code."""
 
     def body() -> int:
+        default_gl()  # before mujoco is imported: frames render headless too
         args = make_parser().parse_args(argv)
         return int(args.func(args))
 

@@ -32,6 +32,29 @@ _URL = re.compile(r"^(rerun|rerun\+http|rerun\+https)://[^/\s]+/proxy$")
 _SIZE = re.compile(r"^(\d+)x(\d+)$")
 
 
+def default_gl() -> str | None:
+    """Pick MuJoCo's offscreen GL backend where none is set and no display is there.
+
+    MuJoCo reads ``MUJOCO_GL`` once, when it is imported, and without it tries GLFW, which
+    needs a display. Headless on Linux this sets ``egl`` where libEGL is found, else
+    ``osmesa`` where libOSMesa is; an explicit ``MUJOCO_GL`` is left alone. Call it before
+    mujoco is imported.
+
+    Returns:
+        The backend set, or None when nothing was changed.
+
+    """
+    import ctypes.util
+
+    if "MUJOCO_GL" in os.environ or not _no_display() or "mujoco" in sys.modules:
+        return None
+    for backend, lib in (("egl", "EGL"), ("osmesa", "OSMesa")):
+        if ctypes.util.find_library(lib):
+            os.environ["MUJOCO_GL"] = backend
+            return backend
+    return None
+
+
 def add_watch_args(parser: argparse.ArgumentParser, *, camera: bool) -> None:
     """Add the live-streaming flags (and, with ``camera``, the camera flags) to ``parser``."""
     g = parser.add_argument_group("watching (live Rerun streaming; combinable with --rrd)")
