@@ -20,29 +20,41 @@ Layout of a scenario file::
 
 from __future__ import annotations
 
-import dataclasses
 import importlib
 import math
-import re
+import os
 import tomllib
-import types
-import typing
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
 from typing import Any
 
+from .config.checks import check_scenario
+from .config.schema import apply_overrides, convert, parse_set, plain, to_dataclass
 from .control import registry
-from .errors import InputError, ParamError, require
+from .errors import InputError
 from .experiments.ensemble import EnsembleParams
 from .plants.terrain import Terrain
 from .sensors import SensorParams
 from .types import Pose, RobotParams
 
+__all__ = [
+    "ControllerConfig",
+    "PlantConfig",
+    "Scenario",
+    "apply_overrides",
+    "bundled_dir",
+    "bundled_names",
+    "describe_all",
+    "from_dict",
+    "load_scenario",
+    "parse_set",
+    "resolve",
+    "to_dataclass",
+]
+
 PLANT_KINDS = ("mujoco", "ideal")
-MAX_PERIODS = 25_000_000
-"""Longest run in control periods: its preallocated trace then takes about 8 GB."""
 _PLANT_PARAMS = {
     "mujoco": ("wmr_mj.plants.mujoco", "MujocoParams"),
     "ideal": ("wmr_mj.plants.ideal", "IdealPlantParams"),
@@ -178,141 +190,6 @@ def resolve(path_or_name: str | Path) -> tuple[Path, str]:
     )
 
 
-# --------------------------------------------------------------------------- overrides
-
-_BARE = re.compile(r"^[A-Za-z_][A-Za-z0-9_\-]*$")
-_KEY = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)*$")
-
-
-def parse_set(text: str) -> tuple[str, Any]:
-    """Parse one ``--set KEY=VALUE``: a dotted key and a TOML value (a bare word is a string)."""
-    key, sep, raw = text.partition("=")
-    key = key.strip()
-    if not sep or not _KEY.match(key):
-        raise InputError(f"--set {text!r}: expected KEY=VALUE with a dotted KEY like terrain.mu")
-    raw = raw.strip()
-    try:
-        value = tomllib.loads(f"v = {raw}")["v"]
-    except tomllib.TOMLDecodeError:
-        if _BARE.match(raw):
-            return key, raw
-        raise InputError(
-            f'--set {key}: expected a TOML value (number, true/false, "string", [list], '
-            f"{{table}}), got {raw!r}"
-        ) from None
-    return key, value
-
-
-def apply_overrides(raw: dict[str, Any], overrides: Mapping[str, Any], file: str) -> None:
-    """Set each dotted key of ``overrides`` in the raw TOML tree ``raw`` (in place)."""
-    for key, value in overrides.items():
-        if not isinstance(key, str) or not _KEY.match(key):
-            raise InputError(f"{file}: override {key!r}: expected a dotted key like terrain.mu")
-        parts = key.split(".")
-        node = raw
-        for depth, part in enumerate(parts[:-1]):
-            child = node.setdefault(part, {})
-            if not isinstance(child, dict):
-                where = ".".join(parts[: depth + 1])
-                raise InputError(f"{file}: override {key}: {where} is a value, not a table")
-            node = child
-        node[parts[-1]] = _plain(value)
-
-
-def _plain(value: Any) -> Any:
-    """Python override values in the shape TOML would give (tuples become lists)."""
-    if isinstance(value, tuple | list):
-        return [_plain(v) for v in value]
-    if isinstance(value, Mapping):
-        return {k: _plain(v) for k, v in value.items()}
-    if dataclasses.is_dataclass(value) and not isinstance(value, type):
-        return {f.name: _plain(getattr(value, f.name)) for f in dataclasses.fields(value)}
-    return value
-
-
-# --------------------------------------------------------------------------- conversion
-
-
-_TYPE_NAMES = {bool: "true or false", str: "a string"}
-
-
-def _convert(value: Any, hint: Any, key: str, file: str) -> Any:
-    """Check ``value`` against the type ``hint``; convert lists to tuples, ints to floats."""
-    origin = typing.get_origin(hint)
-    if origin in (typing.Union, types.UnionType):
-        options = [a for a in typing.get_args(hint) if a is not type(None)]
-        if value is None:
-            return None
-        errors = []
-        for option in options:
-            try:
-                return _convert(value, option, key, file)
-            except InputError as exc:
-                errors.append(exc)
-        raise errors[0]
-    if hint is Any:
-        return value
-    if hint is float:
-        if isinstance(value, bool) or not isinstance(value, int | float):
-            raise InputError(f"{file}: {key}: expected a number, got {value!r}")
-        return float(value)
-    if hint is int:
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise InputError(f"{file}: {key}: expected an integer, got {value!r}")
-        return value
-    if hint in (bool, str):
-        if not isinstance(value, hint):
-            raise InputError(f"{file}: {key}: expected {_TYPE_NAMES[hint]}, got {value!r}")
-        return value
-    if origin is tuple:
-        args = typing.get_args(hint)
-        if not isinstance(value, list | tuple):
-            raise InputError(f"{file}: {key}: expected a list, got {value!r}")
-        if len(args) == 2 and args[1] is Ellipsis:
-            return tuple(_convert(v, args[0], f"{key}[{i}]", file) for i, v in enumerate(value))
-        if len(value) != len(args):
-            raise InputError(
-                f"{file}: {key}: expected a list of {len(args)} items, got {list(value)!r}"
-            )
-        return tuple(
-            _convert(v, a, f"{key}[{i}]", file)
-            for i, (v, a) in enumerate(zip(value, args, strict=True))
-        )
-    if dataclasses.is_dataclass(hint):
-        return to_dataclass(hint, value, key, file)  # type: ignore[arg-type]
-    raise TypeError(f"unsupported parameter type {hint!r} at {key}")
-
-
-def to_dataclass(cls: type, table: Any, where: str, file: str) -> Any:
-    """Build the frozen dataclass ``cls`` from a TOML table, validating every key.
-
-    Args:
-        cls: a dataclass whose fields all have defaults.
-        table: the TOML table (a dict); ``None`` gives the defaults.
-        where: the dotted key of the table, for messages (``""`` at the top).
-        file: the scenario's file, for messages.
-    """
-    if table is None:
-        table = {}
-    prefix = f"{where}." if where else ""
-    if not isinstance(table, Mapping):
-        raise InputError(f"{file}: {where}: expected a table, got {table!r}")
-    hints = typing.get_type_hints(cls)
-    fields = {f.name: f for f in dataclasses.fields(cls) if f.init}
-    unknown = [k for k in table if k not in fields]
-    if unknown:
-        raise InputError(
-            f"{file}: {prefix}{unknown[0]}: unknown key; expected one of: {', '.join(fields)}"
-        )
-    kwargs = {k: _convert(v, hints[k], prefix + k, file) for k, v in table.items()}
-    try:
-        return cls(**kwargs)
-    except ParamError as exc:
-        raise InputError(
-            f"{file}: {prefix}{exc.key}: expected {exc.expected}, got {exc.got!r}"
-        ) from None
-
-
 # --------------------------------------------------------------------------- loading
 
 
@@ -327,16 +204,6 @@ def _plant(raw: Any, file: str) -> PlantConfig:
     if base.kind not in PLANT_KINDS:
         raise InputError(
             f"{file}: plant.kind: expected one of: {', '.join(PLANT_KINDS)}, got {base.kind!r}"
-        )
-    for key in ("physics_dt", "control_dt"):
-        value = getattr(base, key)
-        if not (math.isfinite(value) and value > 0):
-            raise InputError(f"{file}: plant.{key}: expected a number > 0 (s), got {value!r}")
-    ratio = base.control_dt / base.physics_dt
-    if abs(ratio - round(ratio)) > 1e-9 * max(1.0, ratio) or round(ratio) < 1:
-        raise InputError(
-            f"{file}: plant.control_dt: expected a whole multiple of plant.physics_dt "
-            f"({base.physics_dt}), got {base.control_dt}"
         )
     params = {}
     for kind in PLANT_KINDS:
@@ -400,7 +267,7 @@ def from_dict(
     raw: Mapping[str, Any], file: str = "<memory>", overrides: Mapping[str, Any] | None = None
 ) -> Scenario:
     """Build a :class:`Scenario` from a raw TOML tree (after applying ``overrides``)."""
-    tree: dict[str, Any] = _plain(dict(raw))
+    tree: dict[str, Any] = plain(dict(raw))
     if overrides:
         apply_overrides(tree, overrides, file)
     raw = tree
@@ -410,7 +277,7 @@ def from_dict(
                 f"{file}: {key}: unknown key; expected one of: "
                 f"{', '.join([*_TOP_SIMPLE, *_TOP_TABLES])}"
             )
-    top = {k: _convert(raw[k], hint, k, file) for k, hint in _TOP_SIMPLE.items() if k in raw}
+    top = {k: convert(raw[k], hint, k, file) for k, hint in _TOP_SIMPLE.items() if k in raw}
     scenario = Scenario(
         **top,
         plant=_plant(raw.get("plant"), file),
@@ -423,43 +290,8 @@ def from_dict(
         source=file,
         ensemble=to_dataclass(EnsembleParams, raw.get("ensemble"), "ensemble", file),
     )
-    _check_top(scenario, file)
+    check_scenario(scenario, file)
     return scenario
-
-
-def _check_top(s: Scenario, file: str) -> None:
-    try:
-        require(
-            math.isfinite(s.duration) and s.duration > 0, "duration", "a number > 0 (s)", s.duration
-        )
-        lo, hi = s.eval_window
-        require(
-            lo >= 0 and hi > lo and lo < s.duration,
-            "eval_window",
-            f"[t0, t1] with 0 <= t0 < t1 and t0 < duration ({s.duration})",
-            list(s.eval_window),
-        )
-        require(s.divergence_error > 0, "divergence_error", "a number > 0 (m)", s.divergence_error)
-        require(
-            s.settling_threshold > 0, "settling_threshold", "a number > 0 (m)", s.settling_threshold
-        )
-        require(s.seed >= 0, "seed", "an integer >= 0", s.seed)
-        periods = s.duration / s.plant.control_dt
-        require(
-            periods <= MAX_PERIODS,
-            "duration",
-            f"at most {MAX_PERIODS * s.plant.control_dt:g} s at control_dt = "
-            f"{s.plant.control_dt} s (the trace holds {MAX_PERIODS:.0e} periods)",
-            s.duration,
-        )
-        require(
-            s.duration >= s.plant.control_dt,
-            "duration",
-            f"at least one control period ({s.plant.control_dt} s)",
-            s.duration,
-        )
-    except ParamError as exc:
-        raise InputError(f"{file}: {exc.key}: expected {exc.expected}, got {exc.got!r}") from None
 
 
 def load_scenario(path_or_name: str | Path, overrides: Mapping[str, Any] | None = None) -> Scenario:
@@ -472,7 +304,18 @@ def load_scenario(path_or_name: str | Path, overrides: Mapping[str, Any] | None 
 
     Raises:
         InputError: the file is missing or malformed, or a key is unknown or out of range.
+        TypeError: ``path_or_name`` is not a string or path, or ``overrides`` not a mapping.
     """
+    if not isinstance(path_or_name, str | os.PathLike):
+        raise TypeError(
+            "load_scenario: path_or_name: expected a str or a path, got "
+            f"{type(path_or_name).__name__} {path_or_name!r}"
+        )
+    if overrides is not None and not isinstance(overrides, Mapping):
+        raise TypeError(
+            "load_scenario: overrides: expected a mapping of dotted keys to values like "
+            f'{{"terrain.mu": 0.3}}, got {type(overrides).__name__} {overrides!r}'
+        )
     path, label = resolve(path_or_name)
     try:
         raw = tomllib.loads(path.read_text(encoding="utf-8"))

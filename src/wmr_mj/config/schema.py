@@ -1,0 +1,169 @@
+"""TOML trees onto frozen dataclasses: types checked field by field, dotted overrides.
+
+Every number that enters through a ``float`` field must be finite; the few keys where
+infinity means something are listed in :data:`INFINITE_ALLOWED`. Errors are
+:class:`~wmr_mj.errors.InputError` with one line naming the file, the dotted key and what was
+expected.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import re
+import tomllib
+import types
+import typing
+from collections.abc import Mapping
+from typing import Any
+
+from ..errors import InputError, ParamError
+
+INFINITE_ALLOWED = frozenset({"eval_window[1]"})
+"""Dotted keys whose value may be ``inf`` (the evaluation window's end: the run's end)."""
+
+_BARE = re.compile(r"^[A-Za-z_][A-Za-z0-9_\-]*$")
+_KEY = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)*$")
+
+
+def parse_set(text: str) -> tuple[str, Any]:
+    """Parse one ``--set KEY=VALUE``: a dotted key and a TOML value (a bare word is a string)."""
+    key, sep, raw = text.partition("=")
+    key = key.strip()
+    if not sep or not _KEY.match(key):
+        raise InputError(f"--set {text!r}: expected KEY=VALUE with a dotted KEY like terrain.mu")
+    raw = raw.strip()
+    try:
+        value = tomllib.loads(f"v = {raw}")["v"]
+    except tomllib.TOMLDecodeError:
+        if _BARE.match(raw):
+            return key, raw
+        raise InputError(
+            f'--set {key}: expected a TOML value (number, true/false, "string", [list], '
+            f"{{table}}), got {raw!r}"
+        ) from None
+    return key, value
+
+
+def apply_overrides(raw: dict[str, Any], overrides: Mapping[str, Any], file: str) -> None:
+    """Set each dotted key of ``overrides`` in the raw TOML tree ``raw`` (in place)."""
+    for key, value in overrides.items():
+        if not isinstance(key, str) or not _KEY.match(key):
+            raise InputError(f"{file}: override {key!r}: expected a dotted key like terrain.mu")
+        parts = key.split(".")
+        node = raw
+        for depth, part in enumerate(parts[:-1]):
+            child = node.setdefault(part, {})
+            if not isinstance(child, dict):
+                where = ".".join(parts[: depth + 1])
+                raise InputError(f"{file}: override {key}: {where} is a value, not a table")
+            node = child
+        node[parts[-1]] = plain(value)
+
+
+def plain(value: Any) -> Any:
+    """Python override values in the shape TOML would give (tuples become lists)."""
+    if isinstance(value, tuple | list):
+        return [plain(v) for v in value]
+    if isinstance(value, Mapping):
+        return {k: plain(v) for k, v in value.items()}
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return {f.name: plain(getattr(value, f.name)) for f in dataclasses.fields(value)}
+    return value
+
+
+_TYPE_NAMES = {bool: "true or false", str: "a string"}
+
+
+def _finite(value: float, key: str, file: str) -> float:
+    if not math.isfinite(value) and key not in INFINITE_ALLOWED:
+        raise InputError(f"{file}: {key}: expected a finite number, got {value!r}")
+    return value
+
+
+def convert(value: Any, hint: Any, key: str, file: str) -> Any:
+    """Check ``value`` against the type ``hint``; convert lists to tuples, ints to floats.
+
+    Args:
+        value: the TOML value.
+        hint: the field's type (``float``, ``int``, ``bool``, ``str``, tuples, unions with
+            None, a dataclass, ``Any``).
+        key: the dotted key, for messages.
+        file: the scenario's file, for messages.
+    """
+    origin = typing.get_origin(hint)
+    if origin in (typing.Union, types.UnionType):
+        options = [a for a in typing.get_args(hint) if a is not type(None)]
+        if value is None:
+            return None
+        errors = []
+        for option in options:
+            try:
+                return convert(value, option, key, file)
+            except InputError as exc:
+                errors.append(exc)
+        raise errors[0]
+    if hint is Any:
+        return value
+    if hint is float:
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise InputError(f"{file}: {key}: expected a number, got {value!r}")
+        try:
+            return _finite(float(value), key, file)
+        except OverflowError:  # an integer beyond float range
+            raise InputError(f"{file}: {key}: expected a finite number, got {value!r}") from None
+    if hint is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise InputError(f"{file}: {key}: expected an integer, got {value!r}")
+        return value
+    if hint in (bool, str):
+        if not isinstance(value, hint):
+            raise InputError(f"{file}: {key}: expected {_TYPE_NAMES[hint]}, got {value!r}")
+        return value
+    if origin is tuple:
+        args = typing.get_args(hint)
+        if not isinstance(value, list | tuple):
+            raise InputError(f"{file}: {key}: expected a list, got {value!r}")
+        if len(args) == 2 and args[1] is Ellipsis:
+            return tuple(convert(v, args[0], f"{key}[{i}]", file) for i, v in enumerate(value))
+        if len(value) != len(args):
+            raise InputError(
+                f"{file}: {key}: expected a list of {len(args)} items, got {list(value)!r}"
+            )
+        return tuple(
+            convert(v, a, f"{key}[{i}]", file)
+            for i, (v, a) in enumerate(zip(value, args, strict=True))
+        )
+    if dataclasses.is_dataclass(hint):
+        return to_dataclass(hint, value, key, file)  # type: ignore[arg-type]
+    raise TypeError(f"unsupported parameter type {hint!r} at {key}")
+
+
+def to_dataclass(cls: type, table: Any, where: str, file: str) -> Any:
+    """Build the frozen dataclass ``cls`` from a TOML table, validating every key.
+
+    Args:
+        cls: a dataclass whose fields all have defaults.
+        table: the TOML table (a dict); ``None`` gives the defaults.
+        where: the dotted key of the table, for messages (``""`` at the top).
+        file: the scenario's file, for messages.
+    """
+    if table is None:
+        table = {}
+    prefix = f"{where}." if where else ""
+    if not isinstance(table, Mapping):
+        raise InputError(f"{file}: {where}: expected a table, got {table!r}")
+    hints = typing.get_type_hints(cls)
+    fields = {f.name: f for f in dataclasses.fields(cls) if f.init}
+    unknown = [k for k in table if k not in fields]
+    if unknown:
+        raise InputError(
+            f"{file}: {prefix}{unknown[0]}: unknown key; expected one of: {', '.join(fields)}"
+        )
+    kwargs = {k: convert(v, hints[k], prefix + k, file) for k, v in table.items()}
+    try:
+        return cls(**kwargs)
+    except ParamError as exc:
+        raise InputError(
+            f"{file}: {prefix}{exc.key}: expected {exc.expected}, got {exc.got!r}"
+        ) from None
