@@ -21,7 +21,7 @@ from typing import Any
 
 from ..errors import InputError
 from . import scale
-from .schema import INFINITE_ALLOWED
+from .schema import check_number
 
 MAX_NAME_BYTES = 200
 """Longest scenario name, UTF-8 bytes: outputs are named ``NAME_CONTROLLER.metrics.json``
@@ -95,8 +95,8 @@ def lookup(s: Any, key: str) -> Iterator[tuple[str, Any, Any]]:
 
 
 def _numbers(obj: Any, key: str) -> Iterator[tuple[str, float]]:
-    """Every float in ``obj``'s tree, with its dotted key (controller tables by name)."""
-    if isinstance(obj, float):
+    """Every number in ``obj``'s tree, with its dotted key (controller tables by name)."""
+    if isinstance(obj, float | int) and not isinstance(obj, bool):
         yield key, obj
     elif isinstance(obj, tuple | list) or is_dataclass(obj) or hasattr(obj, "params"):
         for child, value, _ in _children(obj, "*"):
@@ -162,6 +162,8 @@ def _dt(c: Ctx) -> float:
 
 def _multiple(c: Ctx) -> bool:
     ratio = c.value / c.s.plant.physics_dt
+    if not math.isfinite(ratio):
+        return False
     return round(ratio) >= 1 and abs(ratio - round(ratio)) <= 1e-9 * max(1.0, ratio)
 
 
@@ -178,6 +180,15 @@ CHECKS: tuple[Check, ...] = (
     Check("seed", lambda c: c.value >= 0, "an integer >= 0"),
     Check("plant.physics_dt", lambda c: c.value > 0, "a number > 0 (s)"),
     Check("plant.control_dt", lambda c: c.value > 0, "a number > 0 (s)"),
+    # Scale: what the run will cost (before anything divides by a tiny step).
+    Check("duration", lambda c: scale.trace_bytes(c.s) <= scale.trace_budget(),
+          lambda c: f"at most {scale.trace_budget() / scale.trace_bytes(c.s) * c.s.duration:.4g}"
+          f" s at control_dt = {c.s.plant.control_dt} s: the trace would take "
+          f"{scale.gib(scale.trace_bytes(c.s))}, over the budget of "
+          f"{scale.gib(scale.trace_budget())} (half the memory available)"),
+    Check("plant.physics_dt", lambda c: scale.physics_steps(c.s) <= scale.MAX_PHYSICS_STEPS,
+          lambda c: f"a step giving at most {scale.MAX_PHYSICS_STEPS:.0e} physics steps "
+          f"(got {scale.physics_steps(c.s):.3g} over duration {c.s.duration} s)"),
     Check("plant.control_dt", _multiple,
           lambda c: f"a whole multiple of plant.physics_dt ({c.s.plant.physics_dt})"),
     Check("duration", lambda c: c.value >= c.s.plant.control_dt,
@@ -215,15 +226,6 @@ CHECKS: tuple[Check, ...] = (
           "estimate) so the discrete observer converges"),
     Check("controller.paper_tc.compensate_slip", lambda c: c.value is True,
           "true (paper_tc always compensates slip; the controller uncompensated does not)"),
-    # Scale: what the run will cost.
-    Check("duration", lambda c: scale.trace_bytes(c.s) <= scale.trace_budget(),
-          lambda c: f"at most {scale.trace_budget() / scale.trace_bytes(c.s) * c.s.duration:.4g}"
-          f" s at control_dt = {c.s.plant.control_dt} s: the trace would take "
-          f"{scale.gib(scale.trace_bytes(c.s))}, over the budget of "
-          f"{scale.gib(scale.trace_budget())} (half the memory available)"),
-    Check("plant.physics_dt", lambda c: scale.physics_steps(c.s) <= scale.MAX_PHYSICS_STEPS,
-          lambda c: f"a step giving at most {scale.MAX_PHYSICS_STEPS:.0e} physics steps "
-          f"(got {scale.physics_steps(c.s):.3g} over duration {c.s.duration} s)"),
 )  # fmt: skip
 """The checks, in the order they run: the first failure is the one reported."""
 
@@ -234,9 +236,8 @@ def check_scenario(s: Any, file: str) -> None:
     Raises:
         InputError: ``FILE: KEY: expected WHAT, got VALUE`` for the first failure.
     """
-    for key, value in _numbers(s, ""):
-        if not math.isfinite(value) and key not in INFINITE_ALLOWED:
-            raise InputError(f"{file}: {key}: expected a finite number, got {value!r}")
+    for key, value in _numbers(s, ""):  # what untyped fields hold too
+        check_number(value, key, file)
     for check in CHECKS:
         if not check.when(s):
             continue

@@ -8,6 +8,7 @@ with the figure it would need, instead of ending in a ``MemoryError`` or running
 from __future__ import annotations
 
 import functools
+import math
 import os
 from typing import Any
 
@@ -27,12 +28,13 @@ FALLBACK_MEMORY = 8 * 2**30
 """Memory assumed available where the system does not say, bytes."""
 
 
-def periods(s: Any) -> int:
-    """Control periods of a run of scenario ``s`` (what the loop preallocates)."""
-    return max(1, round(s.duration / s.plant.control_dt))
+def periods(s: Any) -> float:
+    """Control periods of a run of scenario ``s`` (what the loop preallocates); inf if absurd."""
+    ratio = s.duration / s.plant.control_dt
+    return max(1, round(ratio)) if math.isfinite(ratio) else math.inf
 
 
-def trace_bytes(s: Any) -> int:
+def trace_bytes(s: Any) -> float:
     """Upper bound of the bytes of ``s``'s trace: channels x periods x 8."""
     return TRACE_CHANNELS * periods(s) * 8
 

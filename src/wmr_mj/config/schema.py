@@ -22,6 +22,14 @@ from ..errors import InputError, ParamError
 INFINITE_ALLOWED = frozenset({"eval_window[1]"})
 """Dotted keys whose value may be ``inf`` (the evaluation window's end: the run's end)."""
 
+MAX_MAGNITUDE = 1e9
+"""Largest magnitude of a number in a scenario (SI units; the seed excepted). Nothing this
+robot does comes near it, and beyond it the squares the physics takes lose all precision and
+then overflow."""
+
+UNBOUNDED = frozenset({"seed"})
+"""Dotted keys whose integer may exceed :data:`MAX_MAGNITUDE`."""
+
 _BARE = re.compile(r"^[A-Za-z_][A-Za-z0-9_\-]*$")
 _KEY = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)*$")
 
@@ -75,10 +83,15 @@ def plain(value: Any) -> Any:
 _TYPE_NAMES = {bool: "true or false", str: "a string"}
 
 
-def _finite(value: float, key: str, file: str) -> float:
-    if not math.isfinite(value) and key not in INFINITE_ALLOWED:
-        raise InputError(f"{file}: {key}: expected a finite number, got {value!r}")
-    return value
+def check_number(value: float, key: str, file: str) -> None:
+    """Refuse a non-finite number (unless :data:`INFINITE_ALLOWED`) or one too large."""
+    if not math.isfinite(value):
+        if key not in INFINITE_ALLOWED:
+            raise InputError(f"{file}: {key}: expected a finite number, got {value!r}")
+    elif abs(value) > MAX_MAGNITUDE and key not in UNBOUNDED:
+        raise InputError(
+            f"{file}: {key}: expected a number of magnitude <= {MAX_MAGNITUDE:g}, got {value!r}"
+        )
 
 
 def convert(value: Any, hint: Any, key: str, file: str) -> Any:
@@ -108,13 +121,12 @@ def convert(value: Any, hint: Any, key: str, file: str) -> Any:
     if hint is float:
         if isinstance(value, bool) or not isinstance(value, int | float):
             raise InputError(f"{file}: {key}: expected a number, got {value!r}")
-        try:
-            return _finite(float(value), key, file)
-        except OverflowError:  # an integer beyond float range
-            raise InputError(f"{file}: {key}: expected a finite number, got {value!r}") from None
+        check_number(value, key, file)  # an int beyond float range fails here, not below
+        return float(value)
     if hint is int:
         if isinstance(value, bool) or not isinstance(value, int):
             raise InputError(f"{file}: {key}: expected an integer, got {value!r}")
+        check_number(value, key, file)
         return value
     if hint in (bool, str):
         if not isinstance(value, hint):
