@@ -6,6 +6,7 @@ moments, from start-up (imports of numpy and MuJoCo) to the middle of the run.
 
 from __future__ import annotations
 
+import io
 import os
 import shutil
 import signal
@@ -176,3 +177,29 @@ def test_compare_without_a_suite_exits_1_when_a_run_diverges(tmp_path):
     ]
     assert main(argv) == 1
     assert (tmp_path / "c.json").is_file()
+
+
+class _Terminal(io.StringIO):
+    def isatty(self):
+        return True
+
+
+def test_progress_is_a_bar_on_a_terminal(monkeypatch):
+    from wmr_mj.cli import common
+
+    monkeypatch.setattr(common, "TTY_DELAY", 0.0)
+    monkeypatch.setattr(common, "TTY_REFRESH", 0.0)
+    term = _Terminal()
+    monkeypatch.setattr(sys, "stderr", term)
+    with common.progress("dry_circle/paper") as report:
+        for k in range(11):
+            report(k / 10)
+    assert "dry_circle/paper: 100%|" in term.getvalue()
+
+
+def test_a_short_run_logs_nothing_on_stderr_off_a_terminal(tmp_path, capsys):
+    argv = ["run", "dry_circle", "--set", "duration=0.2", "--set", "eval_window=[0.0, 0.2]"]
+    assert main([*argv, "--out", str(tmp_path)]) == 0
+    captured = capsys.readouterr()
+    assert captured.err == ""
+    assert captured.out.startswith("dry_circle / paper\n")

@@ -28,6 +28,10 @@ from .outputs import check_folder, check_outputs
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_BUG = 0, 1, 2, 3
 EXIT_INTERRUPTED, EXIT_TERMINATED = 130, 143
+TTY_DELAY, LOG_DELAY = 2.0, 60.0
+"""Seconds of work before a progress bar shows on a terminal, and elsewhere (a CI log)."""
+TTY_REFRESH = 0.5
+"""Seconds between a terminal bar's redraws (elsewhere: LOG_DELAY)."""
 TRACEBACK_ENV = "WMR_MJ_TRACEBACK"
 """Set to 1 to print an internal error's traceback on stderr instead of into a file."""
 
@@ -105,13 +109,12 @@ def progress(label: str) -> Iterator[Callable[[float], None]]:
     from tqdm import tqdm
 
     tty = sys.stderr.isatty()
-    wait = 2.0 if tty else 60.0
     bar = tqdm(
         total=1000,
         desc=label,
         file=sys.stderr,
-        delay=wait,
-        mininterval=0.5 if tty else 60.0,
+        delay=TTY_DELAY if tty else LOG_DELAY,
+        mininterval=TTY_REFRESH if tty else LOG_DELAY,
         leave=not tty,
         bar_format="{desc}: {percentage:3.0f}%|{bar}| {elapsed}<{remaining}",
     )

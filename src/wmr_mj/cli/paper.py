@@ -5,12 +5,16 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from .common import EXIT_OK, check_folder, to_json
+from .common import EXIT_OK, check_folder, check_outputs, to_json
 
 
 def cmd_paper(args: argparse.Namespace) -> int:
     """``wmr-mj paper``: the paper's Section 5 on its ideal model; figures and data in --out."""
     out = check_folder("--out", args.out)
+    # The files reproduce() writes into the folder, besides its figures.
+    check_outputs(
+        [("--out", out / name) for name in ("paper_repro.json", "paper_repro_traces.npz")]
+    )
     from ..paper_repro import reproduce
 
     summary = reproduce(out)
