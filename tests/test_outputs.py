@@ -123,3 +123,34 @@ def test_compare_per_scenario_recordings_are_checked(work, capsys):
     argv = ["compare", "my.toml", "other.toml", "--controllers", "paper", "--rrd", "r.rrd"]
     assert main(argv) == 2
     assert "--rrd r_mine.rrd: is a folder" in capsys.readouterr().err
+
+
+def test_the_suites_file_is_an_input(work, capsys):
+    suites = work / "suites.toml"
+    suites.write_text('[s]\nscenarios = ["my.toml"]\ncontrollers = ["paper"]\n')
+    before = suites.read_bytes()
+    argv = ["compare", "--suite", "s", "--suites-file", "suites.toml", "--json", "suites.toml"]
+    assert main(argv) == 2
+    assert "--json suites.toml: is the input file" in capsys.readouterr().err
+    assert suites.read_bytes() == before
+
+
+def test_paper_checks_the_files_it_writes(work, capsys):
+    (work / "p" / "paper_repro.json").mkdir(parents=True)
+    assert main(["paper", "--out", "p"]) == 2
+    assert "--out p/paper_repro.json: is a folder" in capsys.readouterr().err
+
+
+def test_a_full_disk_is_one_line_exit_2_and_leaves_no_temporary(work, monkeypatch, capsys):
+    import errno
+
+    def full(src, dst):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(os, "replace", full)
+    (work / "m.json").write_text("older")
+    assert main(["run", "my.toml", "--no-rrd", "--metrics", "m.json"]) == 2
+    err = capsys.readouterr().err
+    assert err == "wmr-mj: error: m.json: cannot write (No space left on device)\n"
+    assert (work / "m.json").read_text() == "older"
+    assert not [p for p in work.iterdir() if p.name.startswith(".wmr-")]

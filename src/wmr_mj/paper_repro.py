@@ -33,6 +33,8 @@ from typing import Any
 
 import numpy as np
 
+from .atomic import atomic_path, write_text
+
 SCENARIO = "paper_ideal"
 ERROR_TIMES = (1.0, 3.0, 10.0)  # s
 SMOOTH_SAMPLES = 21  # moving average of the true disturbance for the observer figure (21 ms)
@@ -174,7 +176,8 @@ def reproduce(out_dir: str | Path) -> dict[str, Any]:
 
     traces = {f"{name}/{key}": value for name, run in runs.items()
               for key, value in run.trace.items()}  # fmt: skip
-    np.savez_compressed(out / "paper_repro_traces.npz", **traces)  # type: ignore[arg-type]
+    with atomic_path(out / "paper_repro_traces.npz") as tmp, open(tmp, "wb") as f:
+        np.savez_compressed(f, **traces)  # type: ignore[arg-type]
     files = ["paper_repro.json", "paper_repro_traces.npz"]
     try:
         figures = write_figures(runs["paper"], runs["no_dob"], out)
@@ -183,8 +186,8 @@ def reproduce(out_dir: str | Path) -> dict[str, Any]:
     except ImportError:
         summary["figures"] = "skipped: matplotlib is not installed (pip install 'wmr_mj[plots]')"
     summary["files"] = files
-    (out / "paper_repro.json").write_text(
-        json.dumps(_finite(summary), indent=2, allow_nan=False) + "\n", encoding="utf-8"
+    write_text(
+        out / "paper_repro.json", json.dumps(_finite(summary), indent=2, allow_nan=False) + "\n"
     )
     return summary
 
@@ -231,7 +234,8 @@ def write_figures(with_dob: Any, without_dob: Any, out: Path) -> list[str]:
 
     def save(fig: Any, name: str) -> None:
         fig.tight_layout()
-        fig.savefig(out / name, dpi=90)
+        with atomic_path(out / name) as tmp:
+            fig.savefig(tmp, dpi=90, format="png")
         plt.close(fig)
         names.append(name)
 
