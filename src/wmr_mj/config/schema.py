@@ -22,10 +22,10 @@ from ..errors import InputError, ParamError
 INFINITE_ALLOWED = frozenset({"eval_window[1]"})
 """Dotted keys whose value may be ``inf`` (the evaluation window's end: the run's end)."""
 
-MAX_MAGNITUDE = 1e9
+MAX_MAGNITUDE = 1e12
 """Largest magnitude of a number in a scenario (SI units; the seed excepted). Nothing this
-robot does comes near it, and beyond it the squares the physics takes lose all precision and
-then overflow."""
+robot does comes near it (a test drives the ideal plant to blow-up with a 1e12 N m limit),
+and far beyond it the products the physics takes overflow (a radius of 1e154 m does)."""
 
 UNBOUNDED = frozenset({"seed"})
 """Dotted keys whose integer may exceed :data:`MAX_MAGNITUDE`."""
@@ -83,9 +83,9 @@ def plain(value: Any) -> Any:
 _TYPE_NAMES = {bool: "true or false", str: "a string"}
 
 
-def check_number(value: float, key: str, file: str) -> None:
+def check_number(value: float | int, key: str, file: str) -> None:
     """Refuse a non-finite number (unless :data:`INFINITE_ALLOWED`) or one too large."""
-    if not math.isfinite(value):
+    if isinstance(value, float) and not math.isfinite(value):
         if key not in INFINITE_ALLOWED:
             raise InputError(f"{file}: {key}: expected a finite number, got {value!r}")
     elif abs(value) > MAX_MAGNITUDE and key not in UNBOUNDED:
