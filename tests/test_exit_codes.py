@@ -101,9 +101,19 @@ def test_importing_the_command_loads_no_heavy_module():
     assert out.stdout.strip() == "[]"
 
 
+def _handles(pid: int, sig: int) -> bool:
+    """Whether process ``pid`` has a handler of its own for ``sig`` (Linux /proc)."""
+    with open(f"/proc/{pid}/status") as f:
+        caught = next(line for line in f if line.startswith("SigCgt:")).split()[1]
+    return bool(int(caught, 16) >> (sig - 1) & 1)
+
+
 @pytest.mark.parametrize(("sig", "code"), [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
-@pytest.mark.parametrize("delay", [0.4, 1.5, 4.0])
+@pytest.mark.parametrize("delay", [0.0, 0.3, 1.5, 4.0])
 def test_signal_at_any_moment_of_the_real_command(sig, code, delay, tmp_path):
+    # The delay counts from the moment the script's own handler is in place (the few
+    # milliseconds before, the interpreter's own start-up, no program can cover): 0 lands
+    # in the imports of numpy and MuJoCo, the later ones in the set-up and the run.
     proc = subprocess.Popen(
         [WMR_MJ, "run", "dry_circle", "--set", "duration=200", "--out", str(tmp_path / "o")],
         cwd=tmp_path,
@@ -112,6 +122,9 @@ def test_signal_at_any_moment_of_the_real_command(sig, code, delay, tmp_path):
         text=True,
         env={**os.environ, "MUJOCO_GL": "egl"},
     )
+    deadline = time.monotonic() + 60
+    while not _handles(proc.pid, signal.SIGTERM) and time.monotonic() < deadline:
+        time.sleep(0.001)
     time.sleep(delay)
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=120)

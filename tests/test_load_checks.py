@@ -49,6 +49,7 @@ LATE_OR_MISSING = [
     ("divergence_error=inf", "divergence_error: expected a finite number"),
     ("reference.v=1e400", "reference.v: expected a finite number"),
     ("seed=-1", "seed: expected an integer >= 0"),
+    ("robot.r=1e-320", "robot: expected a robot MuJoCo can build (MuJoCo: mass and inertia of"),
     ("robot.r=1.3e154", "robot.r: expected a number of magnitude <= 1e+12, got 1.3e+154"),
     ("plant.mujoco.iterations=10000000000000", "iterations: expected a number of magnitude"),
     ("robot.m=1" + "0" * 400, "robot.m: expected a number of magnitude <= 1e+12"),

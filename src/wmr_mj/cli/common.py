@@ -211,7 +211,9 @@ def run_guarded(body: Callable[[], int]) -> int:
     from ..atomic import remove_temporaries
 
     main_thread = threading.current_thread() is threading.main_thread()
-    old_term = signal.signal(signal.SIGTERM, _on_sigterm) if main_thread else None
+    if main_thread:
+        old_term = signal.signal(signal.SIGTERM, _on_sigterm)
+        old_int = signal.signal(signal.SIGINT, signal.default_int_handler)
     stream = sys.stdout
     guard = _Stdout(stream)
     sys.stdout = guard  # type: ignore[assignment]
@@ -236,7 +238,7 @@ def run_guarded(body: Callable[[], int]) -> int:
     finally:
         if main_thread:
             # A second signal during the cleanup must not cut it short.
-            old_int = signal.signal(signal.SIGINT, signal.SIG_IGN)
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
             signal.signal(signal.SIGTERM, signal.SIG_IGN)
             remove_temporaries()
             signal.signal(signal.SIGINT, old_int)

@@ -146,6 +146,30 @@ def _observer_floor(c: Ctx, which: str) -> float:
     return outer_bounds(lo * nominal, hi * nominal)[0]
 
 
+@functools.lru_cache(maxsize=64)
+def compile_error(robot: Any, params: Any, physics_dt: float) -> str | None:
+    """MuJoCo's complaint about the model of ``robot`` (on flat ground), or None if it builds.
+
+    The robot is built by the plant's own :func:`build_model`, so whatever MuJoCo's compiler
+    refuses (a body's mass or inertia under ``mjMINVAL``, for one) is found at load. Friction
+    patches are visual geoms only and are left out: they cost compile time, not validity.
+    """
+    import importlib
+
+    from ..errors import ParamError
+    from ..plants.terrain import Terrain
+
+    build = importlib.import_module("wmr_mj.plants.mujoco").build_model
+    try:
+        build(robot, Terrain(), params, physics_dt)
+    except ParamError as exc:
+        return str(exc)
+    except ValueError as exc:  # MuJoCo's compiler
+        lines = str(exc).strip().splitlines() or [type(exc).__name__]
+        return lines[0].removeprefix("Error: ")
+    return None
+
+
 def _max_physics_dt() -> float:
     import importlib
 
@@ -209,6 +233,9 @@ CHECKS: tuple[Check, ...] = (
           lambda c: c.owner.tire == "coulomb" or c.value >= shortest_relaxation(c.s),
           lambda c: f"a relaxation length >= {shortest_relaxation(c.s):.4g} m at physics_dt = "
           f"{c.s.plant.physics_dt} s (a stiffer contact needs a shorter step)", _mujoco),
+    Check("robot", lambda c: compile_error(c.s.plant_robot, c.s.plant.mujoco, _dt(c)) is None,
+          lambda c: "a robot MuJoCo can build (MuJoCo: "
+          f"{compile_error(c.s.plant_robot, c.s.plant.mujoco, _dt(c))})", _mujoco),
     # Sensors: the hold between samples is 1 / (rate control_dt) periods; a tiny rate
     # overflows it.
     Check("sensors.rate", lambda c: c.value == 0 or c.value >= MIN_SENSOR_RATE,
