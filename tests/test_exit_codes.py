@@ -216,3 +216,18 @@ def test_a_short_run_logs_nothing_on_stderr_off_a_terminal(tmp_path, capsys):
     captured = capsys.readouterr()
     assert captured.err == ""
     assert captured.out.startswith("dry_circle / paper\n")
+
+
+@pytest.mark.parametrize(("signal_exc", "code"), [("interrupt", 130), ("term", 143)])
+def test_a_signal_inside_a_c_extension_import_is_still_the_signal(signal_exc, code, capsys):
+    # pybind11 turns an exception in a module's initialisation into ImportError, from it.
+    from wmr_mj.cli.common import Terminated
+
+    def body():
+        try:
+            raise KeyboardInterrupt if signal_exc == "interrupt" else Terminated
+        except BaseException as exc:
+            raise ImportError("initialization failed") from exc
+
+    assert run_guarded(body) == code
+    assert "internal error" not in capsys.readouterr().err

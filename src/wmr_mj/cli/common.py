@@ -200,6 +200,24 @@ def _report_bug(exc: BaseException) -> None:
     print(f"wmr-mj: internal error (a bug, please report it): {head} ({where})", file=sys.stderr)
 
 
+def _signal_code(exc: BaseException) -> int | None:
+    """130 or 143 if a signal caused ``exc``, else None.
+
+    A signal that lands in the initialisation of a C extension (MuJoCo's, during its
+    import) comes back as ``ImportError: initialization failed`` raised from it.
+    """
+    seen: set[int] = set()
+    cause: BaseException | None = exc
+    while cause is not None and id(cause) not in seen:
+        seen.add(id(cause))
+        if isinstance(cause, KeyboardInterrupt):
+            return EXIT_INTERRUPTED
+        if isinstance(cause, Terminated):
+            return EXIT_TERMINATED
+        cause = cause.__cause__ or cause.__context__
+    return None
+
+
 def run_guarded(body: Callable[[], int]) -> int:
     """Run ``body`` (a parsed command) and map what it raises onto the exit codes.
 
@@ -233,8 +251,10 @@ def run_guarded(body: Callable[[], int]) -> int:
     except SystemExit as exc:  # argparse's --help
         code = exc.code if isinstance(exc.code, int) else EXIT_BAD_INPUT
     except Exception as exc:
-        _report_bug(exc)
-        code = EXIT_BUG
+        by_signal = _signal_code(exc)
+        if by_signal is None:
+            _report_bug(exc)
+        code = EXIT_BUG if by_signal is None else by_signal
     finally:
         if main_thread:
             # A second signal during the cleanup must not cut it short.
