@@ -229,13 +229,13 @@ CHECKS: tuple[Check, ...] = (
     Check("robot.I", lambda c: c.value > wheels_yaw(c.s.robot),
           lambda c: f"a yaw inertia > {wheels_yaw(c.s.robot):.4g} kg m^2 (the wheels' own "
           f"share at m = {c.s.robot.m}, b = {c.s.robot.b}, r = {c.s.robot.r})", _mujoco),
+    Check("robot", lambda c: compile_error(c.s.plant_robot, c.s.plant.mujoco, _dt(c)) is None,
+          lambda c: "a robot MuJoCo can build (MuJoCo: "
+          f"{compile_error(c.s.plant_robot, c.s.plant.mujoco, _dt(c))})", _mujoco),
     Check("plant.mujoco.tire_relaxation_x",
           lambda c: c.owner.tire == "coulomb" or c.value >= shortest_relaxation(c.s),
           lambda c: f"a relaxation length >= {shortest_relaxation(c.s):.4g} m at physics_dt = "
           f"{c.s.plant.physics_dt} s (a stiffer contact needs a shorter step)", _mujoco),
-    Check("robot", lambda c: compile_error(c.s.plant_robot, c.s.plant.mujoco, _dt(c)) is None,
-          lambda c: "a robot MuJoCo can build (MuJoCo: "
-          f"{compile_error(c.s.plant_robot, c.s.plant.mujoco, _dt(c))})", _mujoco),
     # Sensors: the hold between samples is 1 / (rate control_dt) periods; a tiny rate
     # overflows it.
     Check("sensors.rate", lambda c: c.value == 0 or c.value >= MIN_SENSOR_RATE,
@@ -270,8 +270,16 @@ def check_scenario(s: Any, file: str) -> None:
             continue
         for key, value, owner in lookup(s, check.key):
             ctx = Ctx(value, owner, s)
-            if not check.ok(ctx):
-                what = check.expected if isinstance(check.expected, str) else check.expected(ctx)
+            try:
+                ok = check.ok(ctx)
+            except ArithmeticError:  # a degenerate value (a product that under- or overflows)
+                ok = False
+            if not ok:
+                expected = check.expected
+                try:
+                    what = expected if isinstance(expected, str) else expected(ctx)
+                except ArithmeticError:
+                    what = "a value whose check can be computed (this one under- or overflows)"
                 got = repr(list(value) if isinstance(value, tuple) else value)
                 got = got if len(got) <= 80 else f"{got[:60]}... ({len(got)} characters)"
                 raise InputError(f"{file}: {key}: expected {what}, got {got}")
