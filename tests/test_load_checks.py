@@ -41,7 +41,6 @@ LATE_OR_MISSING = [
     ("plant.physics_dt=0.002", "plant.physics_dt: expected a step in (0, 0.001] s for the MuJoCo"),
     (f"terrain.patches=[{PATCH % 'nan'}]", "terrain.patches[0].center[0]: expected a finite"),
     ("controller.paper_tc.blend_rate=inf", "controller.paper_tc.blend_rate: expected a finite"),
-    ("controller.paper_tc.compensate_slip=false", "compensate_slip: expected true (paper_tc"),
     ("robot.b=0.04", "robot.b: expected a half track > 0.05 m (the wheel width)"),
     ("duration=1e9", "duration: expected at most"),
     ("duration=inf", "duration: expected a finite number, got inf"),
@@ -189,7 +188,7 @@ def test_observer_bound_is_the_controllers(controller, gain, side):
     try:
         import dataclasses
 
-        registry.build(controller, dataclasses.replace(params, **{gain: value}), s.robot, dt)
+        registry.build(controller, [dataclasses.replace(params, **{gain: value})], [s.robot], dt)
         built = True
     except ParamError:
         built = False

@@ -251,8 +251,6 @@ CHECKS: tuple[Check, ...] = (
           or c.value * c.s.plant.control_dt < _observer_floor(c, "I"),
           lambda c: f"l * control_dt < {_observer_floor(c, 'I'):.4g} (the smallest reachable "
           "estimate) so the discrete observer converges"),
-    Check("controller.paper_tc.compensate_slip", lambda c: c.value is True,
-          "true (paper_tc always compensates slip; the controller uncompensated does not)"),
 )  # fmt: skip
 """The checks, in the order they run: the first failure is the one reported."""
 
