@@ -231,3 +231,17 @@ def test_a_signal_inside_a_c_extension_import_is_still_the_signal(signal_exc, co
 
     assert run_guarded(body) == code
     assert "internal error" not in capsys.readouterr().err
+
+
+def test_an_ignored_sigint_stays_ignored(tmp_path):
+    # A script's background job inherits SIGINT ignored; the command must not re-enable it.
+    code = (
+        "import signal, subprocess, sys\n"
+        "signal.signal(signal.SIGINT, signal.SIG_IGN)\n"
+        f"p = subprocess.Popen([{WMR_MJ!r}, 'run', 'dry_circle', '--set', 'duration=1',"
+        " '--set', 'eval_window=[0.0, 1.0]', '--no-rrd', '--metrics', 'm.json'])\n"
+        "import time; time.sleep(1.0); p.send_signal(signal.SIGINT); sys.exit(p.wait())\n"
+    )
+    proc = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, timeout=120)
+    assert proc.returncode == 0
+    assert (tmp_path / "m.json").is_file()

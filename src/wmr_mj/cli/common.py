@@ -230,8 +230,12 @@ def run_guarded(body: Callable[[], int]) -> int:
 
     main_thread = threading.current_thread() is threading.main_thread()
     if main_thread:
-        old_term = signal.signal(signal.SIGTERM, _on_sigterm)
-        old_int = signal.signal(signal.SIGINT, signal.default_int_handler)
+        # A signal the parent ignores stays ignored (a background job of a script, nohup).
+        old_term, old_int = signal.getsignal(signal.SIGTERM), signal.getsignal(signal.SIGINT)
+        if old_term is not signal.SIG_IGN:
+            signal.signal(signal.SIGTERM, _on_sigterm)
+        if old_int is not signal.SIG_IGN:
+            signal.signal(signal.SIGINT, signal.default_int_handler)
     stream = sys.stdout
     guard = _Stdout(stream)
     sys.stdout = guard  # type: ignore[assignment]
@@ -261,8 +265,8 @@ def run_guarded(body: Callable[[], int]) -> int:
             signal.signal(signal.SIGINT, signal.SIG_IGN)
             signal.signal(signal.SIGTERM, signal.SIG_IGN)
             remove_temporaries()
-            signal.signal(signal.SIGINT, old_int)
-            signal.signal(signal.SIGTERM, old_term)
+            signal.signal(signal.SIGINT, old_int or signal.SIG_DFL)  # None: set outside Python
+            signal.signal(signal.SIGTERM, old_term or signal.SIG_DFL)
         else:
             remove_temporaries()
     if code in (EXIT_INTERRUPTED, EXIT_TERMINATED):

@@ -18,8 +18,10 @@ def _early(signum: int, frame: object) -> None:
     os._exit(128 + signum)
 
 
-signal.signal(signal.SIGINT, _early)
-signal.signal(signal.SIGTERM, _early)
+for _sig in (signal.SIGINT, signal.SIGTERM):
+    # A signal the parent ignores stays ignored (a background job of a script, nohup).
+    if signal.getsignal(_sig) is not signal.SIG_IGN:
+        signal.signal(_sig, _early)
 
 
 def main() -> int:
