@@ -32,7 +32,7 @@ from wmr_mj.scenario import bundled_dir
 
 settings.register_profile(
     "ci",
-    max_examples=60,
+    max_examples=100,
     derandomize=True,
     database=None,
     deadline=None,
