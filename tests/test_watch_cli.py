@@ -84,10 +84,16 @@ def test_a_camera_needs_a_mujoco_plant(tmp_path, capsys):
     assert "plant.kind: --camera needs a MuJoCo plant" in capsys.readouterr().err
 
 
+def test_save_is_rrd_as_rerun_examples_spell_it(tmp_path):
+    argv = ["run", "dry_circle", *SHORT, "--out", str(tmp_path), "--save", str(tmp_path / "s.rrd")]
+    assert main(argv) == 0
+    assert (tmp_path / "s.rrd").stat().st_size > 0
+
+
 def test_each_viewing_flag_is_in_help(capsys):
     for command, flags in (
-        ("run", ("--spawn", "--connect", "--serve-web", "--camera", "--camera-fps")),
-        ("compare", ("--spawn", "--connect", "--serve-web")),
+        ("run", ("--spawn", "--connect", "--serve-web", "--camera", "--camera-fps", "--save")),
+        ("compare", ("--spawn", "--connect", "--serve-web", "--camera", "--save")),
         ("view", ("--controller", "--set", "--speed", "--rrd", "--metrics")),
     ):
         assert main([command, "--help"]) == 0

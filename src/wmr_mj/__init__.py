@@ -61,7 +61,7 @@ def __getattr__(name: str) -> Any:
 
 
 def write_recording(path: str, runs: list[Run]) -> None:
-    """Write runs to one Rerun ``.rrd`` file (see :func:`wmr_mj.recording.write_recording`)."""
+    """Write runs to one Rerun ``.rrd`` file (see :func:`wmr_mj.viz.write_recording`)."""
     from .viz import write_recording as _write
 
     _write(path, runs)

@@ -177,7 +177,12 @@ def add_compare_parser(sub: Any) -> None:
     )
     p.add_argument("--report", help="markdown report path")
     p.add_argument("--json", help="JSON path: nominal metrics, members, summary, paired")
-    p.add_argument("--rrd", help="recording of the nominal members; one file per scenario")
+    p.add_argument(
+        "--rrd",
+        "--save",  # Rerun's examples call it --save
+        dest="rrd",
+        help="recording of the nominal members; one file per scenario",
+    )
     p.add_argument("--plot", help="PNG of every member's error per controller (extra: plots)")
     from .watch import add_watch_args
 

@@ -131,7 +131,12 @@ def add_run_parser(sub: Any) -> None:
         help="override a scenario key, value in TOML syntax (repeatable)",
     )
     where = run.add_mutually_exclusive_group()
-    where.add_argument("--rrd", help="recording path (default: OUT/SCENARIO_CONTROLLER.rrd)")
+    where.add_argument(
+        "--rrd",
+        "--save",  # Rerun's examples call it --save
+        dest="rrd",
+        help="recording path (default: OUT/SCENARIO_CONTROLLER.rrd)",
+    )
     where.add_argument("--no-rrd", action="store_true", help="write no recording")
     run.add_argument("--metrics", help="metrics JSON path (default: OUT/..metrics.json)")
     run.add_argument("--out", default="out", help="folder of default outputs (default: out)")

@@ -202,7 +202,10 @@ class Watching:
         return footage
 
     def report(self, run: Run) -> None:
-        """Print what watching cost: streaming as a share of the run, time per frame."""
+        """Print what watching cost; with ``--serve-web``, then serve until Ctrl-C.
+
+        The cost: streaming's share of the run's wall time, rendering and encoding a frame.
+        """
         wall = float(run.metrics.get("wall_time_s", float("nan")))
         if self.live is not None:
             share = 100.0 * self.live.send_s / wall if wall > 0 else float("nan")
