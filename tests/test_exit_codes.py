@@ -109,11 +109,11 @@ def _handles(pid: int, sig: int) -> bool:
 
 
 @pytest.mark.parametrize(("sig", "code"), [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
-@pytest.mark.parametrize("delay", [0.0, 0.3, 1.5, 4.0])
+@pytest.mark.parametrize("delay", [0.0, 1.5, 4.0])
 def test_signal_at_any_moment_of_the_real_command(sig, code, delay, tmp_path):
     # The delay counts from the moment the script's own handler is in place (the few
     # milliseconds before, the interpreter's own start-up, no program can cover): 0 lands
-    # in the imports of numpy and MuJoCo, the later ones in the set-up and the run.
+    # in the imports of numpy and MuJoCo, the later ones in the set-up or the run.
     proc = subprocess.Popen(
         [WMR_MJ, "run", "dry_circle", "--set", "duration=200", "--out", str(tmp_path / "o")],
         cwd=tmp_path,

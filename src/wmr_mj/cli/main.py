@@ -21,7 +21,12 @@ from .watch import default_gl
 
 def make_parser() -> argparse.ArgumentParser:
     """The argument parser of ``wmr-mj``."""
-    parser = Parser(prog="wmr-mj", description=__doc__.splitlines()[0])
+    parser = Parser(
+        prog="wmr-mj",
+        description=__doc__.splitlines()[0].replace("``", ""),  # plain text in --help
+        epilog="exit codes: 0 ok, 1 diverged or gate failed, 2 bad input, 3 bug, "
+        "130 interrupted, 143 terminated",
+    )
     sub = parser.add_subparsers(dest="command", required=True, parser_class=Parser)
     add_run_parser(sub)
     add_paper_parser(sub)
