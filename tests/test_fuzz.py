@@ -228,15 +228,16 @@ def _workspace(tmp: str) -> tuple[Path, Path]:
     controller=st.one_of(st.none(), st.sampled_from([*CONTROLLERS, "nope"])),
     metrics=st.sampled_from(["new.json", "old.json", "sub/m.json", "sub/", "", None]),
     rrd=st.sampled_from([None, None, None, "r.rrd", "old.json"]),
+    out=st.sampled_from(["out", "out", "old.json", "a/b/", "", "."]),
 )
-def test_fuzz_overrides(scenario, sets, controller, metrics, rrd):
+def test_fuzz_overrides(scenario, sets, controller, metrics, rrd, out):
     items = ["duration=0.03", "eval_window=[0.0, 0.03]"]
     items += [f"{k}={toml(v)}" for k, v in sets]
     SCEN_FOR_CHECK[0] = scenario
     assume(_quick(items))
     with tempfile.TemporaryDirectory() as tmp:
         root, work = _workspace(tmp)
-        argv = ["run", scenario, "--out", str(work / "out")]
+        argv = ["run", scenario, "--out", str(work / out) if out else ""]
         argv += [a for item in items for a in ("--set", item)]
         if controller is not None:
             argv += ["--controller", controller]
