@@ -17,6 +17,7 @@ and 2 s of camera). Measured in one process, with ``MUJOCO_GL=egl``:
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import tempfile
 import time
@@ -59,8 +60,27 @@ def streaming(repeats: int) -> None:
     )
 
 
+def bare_step_s(scenario) -> float:
+    """Seconds of one bare ``mj_step`` on the scenario's model (best of 5 runs of 2000 steps)."""
+    import mujoco
+
+    from wmr_mj.sim import build_plant
+
+    plant = build_plant(scenario)
+    m, d = plant.model, mujoco.MjData(plant.model)
+    d.qpos[:] = plant.data.qpos
+    best = math.inf
+    for _ in range(5):
+        t0 = time.perf_counter()
+        mujoco.mj_step(m, d, 2000)
+        best = min(best, (time.perf_counter() - t0) / 2000)
+    return best
+
+
 def camera(seconds: float) -> None:
     scenario = load_scenario("icy_patch", {"duration": seconds, "eval_window": [0.0, seconds]})
+    step = bare_step_s(scenario)
+    print(f"bare mj_step: {1e6 * step:.1f} us")
     with tempfile.TemporaryDirectory() as tmp:
         plain = simulate(scenario, "paper")
         write_recording(Path(tmp) / "plain.rrd", [plain])
@@ -79,7 +99,8 @@ def camera(seconds: float) -> None:
                 f"camera {f.codec}: {n} frames 640x360; {1e3 * f.render_s / n:.0f} ms rendering "
                 f"+ {1e3 * f.encode_s / n:.1f} ms encoding a frame (mean, context included); "
                 f"frames {sum(map(len, f.samples)) * per_min / 1e6:.2f} MB, recording "
-                f"{path.stat().st_size * per_min / 1e6:.1f} MB a simulated minute"
+                f"{path.stat().st_size * per_min / 1e6:.1f} MB a simulated minute; a frame "
+                f"costs {f.render_s / n / step:,.0f} bare mj_steps"
             )
 
 
