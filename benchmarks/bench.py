@@ -118,13 +118,23 @@ def side_by_side(name: str, count: int, duration: float, repeats: int) -> dict[s
     return out
 
 
+def vm_hwm_kib() -> int:
+    """This process's peak resident memory, KiB (``VmHWM``: unlike ``ru_maxrss`` it starts
+    afresh at ``exec``, so a child does not inherit its parent's peak)."""
+    with open("/proc/self/status", encoding="ascii") as f:
+        for line in f:
+            if line.startswith("VmHWM:"):
+                return int(line.split()[1])
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+
+
 def child_batch(count: int, duration: float) -> None:
     """Subprocess: run a batch, print its wall time (s) and peak memory (KiB) as JSON."""
     batch = members("dry_circle", count, duration)
     start = time.perf_counter()
     runs = wmr_mj.simulate_batch(batch)
     wall = time.perf_counter() - start
-    rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    rss = vm_hwm_kib()
     samples = sum(len(r.trace["t"]) for r in runs)
     print(json.dumps({"wall_s": wall, "maxrss_kib": rss, "samples": samples}))
 

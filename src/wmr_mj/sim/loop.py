@@ -43,7 +43,11 @@ from .trace import (
 )
 
 _BLOCK = 512
-"""Control periods of samples collected before they are written into the trace buffers."""
+"""Control periods of a lone member's samples collected before they go into its trace."""
+
+_BLOCK_MANY = 64
+"""The same for a batch: (periods, channels, members) stays small beside the cache (1.3 MB
+at 64 members) however many members there are."""
 
 Progress = Callable[[float], None]
 
@@ -352,7 +356,7 @@ def _run_many(
     sensors = Sensors([s.sensors for s in scenarios], dt, [s.seed for s in scenarios])
     limit_err = np.array([s.divergence_error for s in scenarios])
     bufs = [np.full((C, int(n)), np.nan) for n in ns]
-    block = np.full((_BLOCK, C, B), np.nan)
+    block = np.full((_BLOCK_MANY, C, B), np.nan)
     used = ns.copy()
     reasons: list[str | None] = [None] * B
     active = np.ones(B, dtype=bool)
@@ -364,12 +368,11 @@ def _run_many(
     k = 0
 
     def flush(upto: int) -> None:
-        rows = upto - k0
+        # every channel of a row is written each period: no need to clear the block
         for i in range(B):
             stop = min(upto, int(used[i]))
             if stop > k0:
                 bufs[i][:, k0:stop] = block[: stop - k0, :, i].T
-        block[:rows] = np.nan
 
     with np.errstate(all="ignore"):  # stopped members compute on; their values are dropped
         for k in range(N):
@@ -399,7 +402,7 @@ def _run_many(
             row[i_tau_L], row[i_tau_R] = tau_L, tau_R
             row[i_psi_L], row[i_psi_R] = meas.psi_L, meas.psi_R
             row[INTERNAL_ROWS, :] = internals
-            if k - k0 == _BLOCK - 1:
+            if k - k0 == _BLOCK_MANY - 1:
                 flush(k + 1)
                 k0 = k + 1
             # the loop's divergence tests, in the scalar loop's order, for running members
