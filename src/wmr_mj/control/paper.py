@@ -382,7 +382,8 @@ class PaperController:
         use_obs = self._use_observer
         if self._any_observer:
             d_v, d_omega = observer.estimate(v, omega)
-            d_v, d_omega = ops.where(use_obs, d_v, 0.0), ops.where(use_obs, d_omega, 0.0)
+            if use_obs is not True:  # some members without the observer
+                d_v, d_omega = ops.where(use_obs, d_v, 0.0), ops.where(use_obs, d_omega, 0.0)
         else:
             d_v = d_omega = 0.0
 
@@ -418,8 +419,10 @@ class PaperController:
                 e_1, e_2 = ops.where(self._e_c, c_1, e_1), ops.where(self._e_c, c_2, e_2)
             adaptation.update(dv_c, domega_c, e_1, e_2, active=self._adapt)
 
-        nan = math.nan
-        self._publish(v_c, omega_c, ops.where(use_obs, d_v, nan), ops.where(use_obs, d_omega, nan))
+        if use_obs is not True:
+            nan = math.nan
+            d_v, d_omega = ops.where(use_obs, d_v, nan), ops.where(use_obs, d_omega, nan)
+        self._publish(v_c, omega_c, d_v, d_omega)
         return tau_L, tau_R
 
     def _publish(self, v_c: Value, omega_c: Value, d_v: Value, d_omega: Value) -> None:
