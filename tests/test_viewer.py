@@ -150,12 +150,22 @@ def xvfb():
         proc.wait(timeout=10)
 
 
+def _orange(img: np.ndarray) -> np.ndarray:
+    r, g, b = (img[..., i].astype(int) for i in range(3))
+    return (r > 200) & (g > 90) & (g < 200) & (b < 90)
+
+
+def _shows_scene(img: np.ndarray) -> bool:
+    lit = img.max(axis=2) > 30
+    return bool(np.unique(img[lit], axis=0).shape[0] > 200 and _orange(img).sum() > 50)
+
+
 def test_view_under_xvfb_shows_the_scene_and_writes_outputs(xvfb, tmp_path):
-    """The README's ``view`` command, shortened to 2.5 s, with a screenshot while it runs."""
+    """The README's ``view`` command, shortened to 4 s, with screenshots while it runs."""
     from test_watch_cli import watching_commands
 
     (command,) = [c for c in watching_commands() if c.startswith("wmr-mj view ")]
-    argv = [*shlex.split(command)[1:], "--set", "duration=2.5", "--set", "eval_window=[0, 2.5]"]
+    argv = [*shlex.split(command)[1:], "--set", "duration=4", "--set", "eval_window=[0, 4]"]
     rrd, metrics = tmp_path / argv[argv.index("--rrd") + 1], tmp_path / "v.json"
     proc = subprocess.Popen(
         [*WMR_MJ, *argv, "--metrics", str(metrics)],
@@ -175,24 +185,29 @@ def test_view_under_xvfb_shows_the_scene_and_writes_outputs(xvfb, tmp_path):
                 opened.set()
 
     threading.Thread(target=read_err, daemon=True).start()
+    shots: list[np.ndarray] = []
     try:
         assert opened.wait(90), "".join(err)
-        time.sleep(1.0)  # a few frames drawn
-        shot = subprocess.run(
-            ["xwd", "-root", "-silent", "-display", xvfb], capture_output=True, timeout=30
-        )
+        # Screenshots until one shows the scene with the path (a loaded machine may take a
+        # while to draw the first frames), or the run ends.
+        while proc.poll() is None and not (shots and _shows_scene(shots[-1])):
+            time.sleep(0.3)
+            shot = subprocess.run(
+                ["xwd", "-root", "-silent", "-display", xvfb], capture_output=True, timeout=30
+            )
+            if shot.returncode == 0:
+                shots.append(read_xwd(shot.stdout))
         out, _ = proc.communicate(timeout=120)
     finally:
         if proc.poll() is None:
             proc.kill()
     assert proc.returncode == 0, "".join(err)
-    img = read_xwd(shot.stdout)
+    assert shots, "no screenshot while the viewer ran"
+    img = next((s for s in reversed(shots) if _shows_scene(s)), shots[-1])
     lit = img.max(axis=2) > 30  # the window; Xvfb's root around it is black
     assert lit.mean() > 0.1
     assert np.unique(img[lit], axis=0).shape[0] > 200  # a rendered scene, not a flat fill
-    r, g, b = (img[..., i].astype(int) for i in range(3))
-    orange = (r > 200) & (g > 90) & (g < 200) & (b < 90)
-    assert orange.sum() > 50  # the reference path is drawn
-    assert "icy_patch / uncompensated: ran to t = 2.5 s" in out
-    assert json.loads(metrics.read_text())["metrics"]["sim_time_s"] == pytest.approx(2.5)
+    assert _orange(img).sum() > 50  # the reference path is drawn
+    assert "icy_patch / uncompensated: ran to t = 4 s" in out
+    assert json.loads(metrics.read_text())["metrics"]["sim_time_s"] == pytest.approx(4.0)
     assert rrd.stat().st_size > 0
