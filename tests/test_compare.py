@@ -237,3 +237,14 @@ def test_run_member_k_reproduces_member_k_of_compare(tmp_path):
     nominal = json.loads(js.read_text())["wet_patch"]["paper_tc"]["members"][0]
     assert got["metrics"]["rms_position_error_m"] != nominal["rms_position_error_m"]
     assert main([*run[:-2], "--member", "-1", "--no-rrd", *SHORT]) == 2
+
+
+def test_an_ensemble_recording_overlays_every_members_path(tmp_path):
+    rrd = tmp_path / "e.rrd"
+    args = ["compare", "split_mu", "--controllers", "paper_tc,uncompensated", "--members", "3"]
+    assert main([*args, *SHORT, "--rrd", str(rrd)]) == 0
+    paths = _entity_paths(rrd)
+    for c in ("paper_tc", "uncompensated"):
+        assert {f"/{c}/members/1", f"/{c}/members/2"} <= paths, paths
+        assert f"/{c}/members/0" not in paths  # the nominal member is the full run itself
+        assert f"/{c}/path" in paths and any(p.startswith(f"/{c}/trace/") for p in paths)

@@ -99,6 +99,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
             members=args.members,
             engine=LocalEngine(args.workers),
             chunk=args.chunk,
+            paths=rrd is not None,
             keep_nominal=rrd is not None or live is not None or camera is not None,
             on_done=lambda done, total: bar(done / total),
         )
@@ -137,16 +138,19 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
 
 def _write_recordings(rrd: Path, runs: Any, footage: Any) -> None:
+    """Each scenario's nominal runs; with more members and no camera frames, every member's
+    path beside them (:mod:`wmr_mj.experiments.ensemble_recording`)."""
+    from ..experiments.ensemble_recording import write_ensemble_recording
     from ..viz import write_recording
 
-    nominal = {s: [ms[0].run for ms in per.values()] for s, per in runs.items()}
-    if len(nominal) == 1:
-        per = next(iter(nominal.values()))
-        write_recording(rrd, per, footage=[footage.get(id(r)) for r in per])
-    else:
-        for name, per in nominal.items():
-            path = rrd.with_name(f"{rrd.stem}_{name}{rrd.suffix}")
-            write_recording(path, per, footage=[footage.get(id(r)) for r in per])
+    for name, per in runs.items():
+        path = rrd if len(runs) == 1 else rrd.with_name(f"{rrd.stem}_{name}{rrd.suffix}")
+        nominal = [ms[0].run for ms in per.values()]
+        frames = [footage.get(id(r)) for r in nominal]
+        if len(next(iter(per.values()))) > 1 and not any(frames):
+            write_ensemble_recording(path, per)
+        else:
+            write_recording(path, nominal, footage=frames)
 
 
 def add_compare_parser(sub: Any) -> None:
@@ -181,7 +185,8 @@ def add_compare_parser(sub: Any) -> None:
         "--rrd",
         "--save",  # Rerun's examples call it --save
         dest="rrd",
-        help="recording of the nominal members; one file per scenario",
+        help="recording of the nominal members (with every member's path when --members > 1); "
+        "one file per scenario",
     )
     p.add_argument("--plot", help="PNG of every member's error per controller (extra: plots)")
     from .watch import add_watch_args
