@@ -50,8 +50,8 @@ def test_spin_onset_caps_torque_at_backoff_of_last_torque_and_distrusts():
     assert g.cap[1] == 4.0 and not g.spinning[1]
 
 
-def test_trust_returns_only_after_hold_time_and_cap_recovers_with_its_time_constant():
-    g = guard(backoff=0.5, hold_time=0.1, cap_recovery_time=0.1)
+def test_trust_returns_only_after_hold_time_and_cap_recovers_at_its_rate():
+    g = guard(backoff=0.5, hold_time=0.1, cap_recovery=2.0)
     settle_torque(g, 0, 2.0)
     g.observe(0, 1.0, 0.2)  # spin: cap 1.0
     assert g.cap[0] == pytest.approx(1.0)
@@ -59,35 +59,18 @@ def test_trust_returns_only_after_hold_time_and_cap_recovers_with_its_time_const
     first = trusted.index(True)
     # trusted from the 51st rolling period: more than hold_time (0.1 s = 50 periods) after
     assert first == 50
-    # 100 periods (0.2 s, two time constants) close the gap to the limit but exp(-2) of it
-    assert g.cap[0] == pytest.approx(4.0 - (4.0 - 1.0) * math.exp(-2.0))
+    # 100 periods of recovery at 2 N m/s add 0.4 N m to the cap
+    assert g.cap[0] == pytest.approx(1.0 + 2.0 * 100 * DT)
 
 
 def test_cap_never_below_cap_min_and_never_above_limit():
-    g = guard(backoff=0.1, cap_min=0.3, cap_recovery_time=0.002)
+    g = guard(backoff=0.1, cap_min=0.3, cap_recovery=100.0)
     settle_torque(g, 0, 0.5)
     g.observe(0, 1.0, 0.0)
     assert g.cap[0] == pytest.approx(0.3)
     for _ in range(1000):
         g.observe(0, 1.0, 1.0)
-        assert g.cap[0] <= 4.0
-    assert g.cap[0] == pytest.approx(4.0)
-
-
-def test_a_spin_while_skidding_sets_no_cap_and_a_skid_lifts_one():
-    # Skidding, the cornering force takes the friction budget: a spin then says nothing
-    # about the longitudinal traction limit, so the wheel stays at the actuator limit.
-    g = guard(backoff=0.5)
-    settle_torque(g, 0, 2.0)
-    assert not g.observe(0, 1.0, 0.5, skidding=True)  # spinning, not trusted
-    assert g.spinning[0] and g.cap[0] == 4.0
-    assert g.limit(0, 3.5) == 3.5
-    h = guard(backoff=0.5)
-    settle_torque(h, 0, 2.0)
-    h.observe(0, 1.0, 0.5)  # a spin rolling straight: capped
-    assert h.cap[0] == pytest.approx(1.0)
-    h.observe(0, 1.0, 0.5, skidding=True)  # then the body skids: the cap is lifted
-    assert h.cap[0] == 4.0
+    assert g.cap[0] == 4.0
 
 
 def test_spin_must_persist_for_spin_confirm_before_it_counts():

@@ -31,18 +31,11 @@ is meant to work (moderate slip) and stops it from feeding a spin:
    ``spin_confirm`` (10 ms, 5 periods at 500 Hz) debounces the test: on ``noisy_circle`` a
    quantised encoder difference alone reaches 8 % slip, and without the debounce false
    spins capped the torques and lost the path.
-3. **Traction control**: at the onset of a spin while the body rolls straight (no skid),
-   the wheel's torque is capped at ``backoff`` times the torque it carried (its 50 ms
-   average: the traction limit was just found to lie below it); the cap is held while the
-   wheel spins and, once it grips, returns to the actuator limit with the time constant
-   ``cap_recovery_time``. The observer is fed the capped torque, so it does not mistake the
-   cap for a disturbance to cancel. While the body skids there is no cap: a wheel spins
-   then because the cornering force takes the friction budget, so the torque it carried
-   says nothing about the longitudinal traction limit, and encoder feedback (as in
-   ``uncompensated``) is all that applies. Measured on the 16-member ensembles (see the
-   README): a cap learned while skidding on ``wet_patch`` at 0.2 N m, recovering at a
-   fixed 5 N m/s, held the robot to 1.8 N m back on dry ground where ``uncompensated``
-   used 2.9 N m to recover, and made ``paper_tc`` 36 mm [20, 60] worse there.
+3. **Traction control**: at the spin's onset the wheel's torque is capped at
+   ``backoff`` times the torque it carried (its 50 ms average: the traction limit was just
+   found to lie below it); the cap is held while the wheel spins and then relaxes toward
+   the actuator limit at ``cap_recovery`` N m/s. The observer is fed the capped torque, so
+   it does not mistake the cap for a disturbance to cancel.
 """
 
 from __future__ import annotations
@@ -73,9 +66,7 @@ class PaperTCParams(PaperParams):
             wheel's estimate is trusted (compensation would take more longitudinal force).
         hold_time: time after a spin ends before the wheel's estimate is trusted again, s.
         backoff: torque cap at spin onset as a fraction of the torque then applied, in (0, 1].
-        cap_recovery_time: time constant with which the cap of a wheel that grips again
-            returns to the actuator limit, s (the ground under it may grip far more than
-            where it spun: the robot has moved on).
+        cap_recovery: rate at which the cap returns to the actuator limit, N m/s.
         cap_min: the cap never goes below this, N m.
     """
 
@@ -88,7 +79,7 @@ class PaperTCParams(PaperParams):
     blend_rate: float = 2.0
     hold_time: float = 0.3
     backoff: float = 0.8
-    cap_recovery_time: float = 0.1
+    cap_recovery: float = 5.0
     cap_min: float = 0.1
 
     def __post_init__(self) -> None:
@@ -103,12 +94,7 @@ class PaperTCParams(PaperParams):
         require(self.blend_rate > 0, "blend_rate", "a number > 0 (1/s)", self.blend_rate)
         require(self.hold_time >= 0, "hold_time", "a number >= 0 (s)", self.hold_time)
         require(0 < self.backoff <= 1, "backoff", "a number in (0, 1]", self.backoff)
-        require(
-            self.cap_recovery_time > 0,
-            "cap_recovery_time",
-            "a number > 0 (s)",
-            self.cap_recovery_time,
-        )
+        require(self.cap_recovery > 0, "cap_recovery", "a number > 0 (N m/s)", self.cap_recovery)
         require(self.cap_min >= 0, "cap_min", "a number >= 0 (N m)", self.cap_min)
 
 
@@ -143,8 +129,7 @@ class TractionGuard:
         self._confirm = gather([max(1, round(p.spin_confirm / dt)) for p in ps])  # periods
         self._tau_alpha = 1.0 - math.exp(-dt / 0.05)  # 50 ms average of the applied torque
         self._backoff = each("backoff")
-        # share of the gap to the limit a gripping wheel's cap closes each period
-        self._recover = gather([1.0 - math.exp(-dt / p.cap_recovery_time) for p in ps])
+        self._recover = each("cap_recovery") * dt
         cap_min = each("cap_min")
         self._cap_min = ops.where(cap_min < limit, cap_min, limit)  # min(cap_min, limit)
         self._limit = limit
@@ -159,13 +144,8 @@ class TractionGuard:
         self.cap: list[Value] = [self._limit, self._limit]
         self.mean_tau: list[Value] = [0.0, 0.0]  # 50 ms average of |applied torque|, N m
 
-    def observe(
-        self, wheel: int, v_wheel: Value, v_ground: Value, skidding: Value = False
-    ) -> Value:
+    def observe(self, wheel: int, v_wheel: Value, v_ground: Value) -> Value:
         """Update wheel ``wheel`` (0 left, 1 right) from its surface and ground speeds (m/s).
-
-        ``skidding`` (bool or (B,) bool): the body slides sideways; a spin then sets no cap
-        and the cap is at the actuator limit.
 
         Returns:
             Whether the wheel's slip estimate may be trusted now (bool or (B,) bool).
@@ -187,9 +167,9 @@ class TractionGuard:
         self.spinning[wheel] = spin
         since = ops.where(spin, 0, self.since[wheel] + 1)
         self.since[wheel] = since
-        recovered = cap + self._recover * (self._limit - cap)
-        cap = ops.where(spin, cap, recovered)
-        self.cap[wheel] = ops.where(skidding, self._limit, cap)
+        recovered = cap + self._recover
+        recovered = ops.where(recovered < self._limit, recovered, self._limit)  # min(limit, .)
+        self.cap[wheel] = ops.where(spin, cap, recovered)
         return ops.logical_not(spin) & (since > self._hold)
 
     def limit(self, wheel: int, tau: Value) -> Value:
@@ -240,10 +220,10 @@ class TractionControl:
         v_fwd = meas.xdot * c + meas.ydot * s
         u = -meas.xdot * s + meas.ydot * c
         bw = b * meas.yaw_rate
+        trust_L = self.guard.observe(0, r * meas.psi_L, v_fwd - bw)
+        trust_R = self.guard.observe(1, r * meas.psi_R, v_fwd + bw)
         speed = ops.absolute(v_fwd)
         skidding = ops.absolute(u) > self._skid_threshold * ops.where(speed < 0.1, 0.1, speed)
-        trust_L = self.guard.observe(0, r * meas.psi_L, v_fwd - bw, skidding)
-        trust_R = self.guard.observe(1, r * meas.psi_R, v_fwd + bw, skidding)
         calm = ops.logical_not(skidding)
         use_L = self._blend(0, ops.where(trust_L & calm, s_L, 0.0))
         use_R = self._blend(1, ops.where(trust_R & calm, s_R, 0.0))
