@@ -138,8 +138,11 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
 
 def _write_recordings(rrd: Path, runs: Any, footage: Any) -> None:
-    """Each scenario's nominal runs; with more members and no camera frames, every member's
-    path beside them (:mod:`wmr_mj.experiments.ensemble_recording`)."""
+    """Write each scenario's nominal runs, with every member's path beside them.
+
+    The members' paths (:mod:`wmr_mj.experiments.ensemble_recording`) need more than one
+    member and no camera frames; otherwise the nominal runs alone, frames included.
+    """
     from ..experiments.ensemble_recording import write_ensemble_recording
     from ..viz import write_recording
 
