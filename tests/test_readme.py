@@ -49,6 +49,8 @@ def test_readme_wmr_mj_command_runs(command, tmp_path, monkeypatch):
     argv = shlex.split(command)[1:]
     if argv[0] == "compare" and "--suite" in argv:
         pytest.skip("the ci suite is run by .ci/run itself, after the tests")
+    if argv[0] == "sweep":
+        pytest.skip("a full sweep takes minutes: tests/test_sweep_cli.py runs it shortened")
     code = main(argv)
     assert code == 0, command
     for flag in ("--rrd", "--report", "--json"):

@@ -4,8 +4,11 @@ and ``--resume`` from the cache beside the JSON."""
 from __future__ import annotations
 
 import json
+import re
+import shlex
 import socket
 import time
+from pathlib import Path
 
 import pytest
 
@@ -92,3 +95,29 @@ def test_an_unreachable_scheduler_from_the_environment_is_exit_2_quickly(
     assert f"--scheduler tcp://127.0.0.1:{port}: cannot reach the Dask scheduler" in err
     assert len(err.strip().splitlines()) == 1
     assert not (tmp_path / "s.json").exists()
+
+
+def _readme_sweeps():
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text(encoding="utf-8")
+    lines = []
+    for block in re.findall(r"```bash\n(.*?)```", readme, flags=re.S):
+        lines += [line.split("  #")[0].strip() for line in block.splitlines()]
+    return [line for line in lines if line.startswith("wmr-mj sweep ")]
+
+
+@pytest.mark.parametrize("command", _readme_sweeps())
+def test_the_readme_sweep_runs_shortened(command, tmp_path, monkeypatch):
+    # The README's own command, with 2 members and 3 s runs instead of minutes of work.
+    pytest.importorskip("matplotlib", reason="the plots extra is not installed")
+    monkeypatch.chdir(tmp_path)
+    argv = shlex.split(command)[1:]
+    assert main([*argv, "--members", "2", *QUICK]) == 0
+    for flag in ("--json", "--report"):
+        if flag in argv:
+            assert Path(argv[argv.index(flag) + 1]).is_file()
+    if "--plots" in argv:
+        assert len(list(Path(argv[argv.index("--plots") + 1]).glob("*.png"))) == 6
+
+
+def test_the_readme_shows_a_sweep():
+    assert _readme_sweeps(), "the README's sweep section lost its command"
