@@ -84,14 +84,14 @@ def test_every_point_is_validated_and_a_bad_one_named(axis, message):
     assert "\n" not in str(err.value)
 
 
-def test_plan_checks_controllers_and_batch_size():
+def test_plan_checks_controllers_and_chunk_size():
     axes = grid.parse_grid(["terrain.mu=0.5"])
     with pytest.raises(InputError, match="nonesuch"):
         sweep.plan("dry_circle", axes, ["paper", "nonesuch"], overrides=SHORT)
     with pytest.raises(InputError, match="given twice"):
         sweep.plan("dry_circle", axes, ["paper", "paper"], overrides=SHORT)
-    with pytest.raises(InputError, match="--batch"):
-        sweep.plan("dry_circle", axes, ["paper"], overrides=SHORT, batch_size=0)
+    with pytest.raises(InputError, match="--chunk"):
+        sweep.plan("dry_circle", axes, ["paper"], overrides=SHORT, chunk=0)
 
 
 # ---------------------------------------------------------------------------- local engine
@@ -151,9 +151,7 @@ def test_an_unpicklable_function_is_an_error_not_a_hang():
 @pytest.fixture(scope="module")
 def small_plan():
     axes = grid.parse_grid(["terrain.patches[0].mu=0.05,0.15,0.6"])
-    return sweep.plan(
-        "wet_patch", axes, ["paper_tc", "uncompensated"], overrides=SHORT, batch_size=1
-    )
+    return sweep.plan("wet_patch", axes, ["paper_tc", "uncompensated"], overrides=SHORT, chunk=1)
 
 
 @pytest.fixture(scope="module")
@@ -169,7 +167,8 @@ def test_the_sweep_json_has_the_contracts_shape(small_plan, serial):
     ]
     results = data["points"][0]["results"]["wet_patch"]
     assert set(results) == {"paper_tc", "uncompensated"}
-    assert "wall_time_s" not in results["paper_tc"]  # timings differ run to run
+    assert results["paper_tc"]["wall_time_s"] is None  # timings differ run to run
+    assert all(m["wall_time_s"] is None for m in results["paper_tc"]["members"])
     # The patch's friction changes the runs (the grid reaches the plant).
     rms = [
         p["results"]["wet_patch"]["uncompensated"]["rms_position_error_m"] for p in data["points"]
@@ -210,7 +209,7 @@ def test_resume_takes_finished_batches_from_the_cache(small_plan, serial, tmp_pa
     cache = Cache(tmp_path / "cache")
     first = _Counting()
     assert json.dumps(sweep.run(small_plan, first, cache=cache)) == serial
-    assert first.ran == len(small_plan.batches) == len(cache) == 6
+    assert first.ran == len(small_plan.batches) == len(cache) == 6  # 3 points x 2
     again = _Counting()
     assert json.dumps(sweep.run(small_plan, again, cache=cache, resume=True)) == serial
     assert again.ran == 0
@@ -233,9 +232,11 @@ def test_a_changed_specification_misses_the_cache(small_plan):
         axes,
         ["paper_tc", "uncompensated"],
         overrides={**SHORT, "seed": 1},
-        batch_size=1,
+        chunk=1,
     )
+    same = sweep.plan("wet_patch", axes, ["paper_tc", "uncompensated"], overrides=SHORT, chunk=1)
     old = {b.key() for b in small_plan.batches}
+    assert old == {b.key() for b in same.batches}
     assert not old & {b.key() for b in other.batches}
     assert "0x" not in repr(small_plan.batches[0].scenarios)  # the key's repr is content only
 

@@ -14,12 +14,13 @@ import pytest
 
 from wmr_mj.cli import main
 
-QUICK = ["--set", "duration=3.0", "--set", "eval_window=[0.0, 3.0]"]
+QUICK = ["--set", "duration=1.0", "--set", "eval_window=[0.0, 1.0]"]
 GRID = ["--grid", "terrain.patches[0].mu=0.05,0.6"]
 
 
 def _sweep(tmp_path, *extra, name="s"):
     argv = ["sweep", "wet_patch", *GRID, "--controllers", "paper_tc,uncompensated", *QUICK]
+    argv += ["--members", "3", "--chunk", "2"]  # chunks of members 0-1 and 2
     return main([*argv, "--json", str(tmp_path / f"{name}.json"), *extra])
 
 
@@ -34,7 +35,14 @@ def test_sweep_writes_the_json_the_table_and_a_png_per_metric(tmp_path, capsys):
     assert "| 0.05 | paper_tc |" in out and "| 0.6 | uncompensated |" in out
     assert (tmp_path / "s.md").read_text().startswith("# Sweep: wet_patch")
     assert len(list((tmp_path / "img").glob("wet_patch_*.png"))) == 6
-    assert len(list((tmp_path / "s.cache").glob("*.json"))) == 4  # 2 points x 2 controllers
+    # 2 points x 2 controllers x 2 chunks:
+    assert len(list((tmp_path / "s.cache").glob("*.json"))) == 8
+    entry = data["points"][1]["results"]["wet_patch"]["paper_tc"]
+    assert len(entry["members"]) == 3 and set(entry["summary"]["rms_position_error_m"]) >= {
+        "mean",
+        "ci95",
+    }
+    assert "uncompensated" in entry["paired"]
 
 
 def test_one_and_two_workers_write_identical_files(tmp_path):
@@ -62,7 +70,7 @@ def test_resume_reuses_the_cache_and_gives_the_same_file(tmp_path, monkeypatch):
         (["--grid", "robot.m=5.0,-1"], "point terrain.patches[0].mu=0.05, robot.m=-1:"),
         (["--grid", "initial.x=1,2", "--grid", "initial.x=3"], "given twice"),
         (["--controllers", "paper,nope"], "nope"),
-        (["--batch", "0"], "--batch"),
+        (["--chunk", "0"], "--chunk"),
         (["--workers", "0"], "--workers"),
         (["--baseline", "paper"], "--baseline paper"),
         (["--scheduler", "localhost"], "expected tcp://HOST:PORT"),
@@ -107,11 +115,11 @@ def _readme_sweeps():
 
 @pytest.mark.parametrize("command", _readme_sweeps())
 def test_the_readme_sweep_runs_shortened(command, tmp_path, monkeypatch):
-    # The README's own command, with 2 members and 3 s runs instead of minutes of work.
+    # The README's own command, with 1 member and 1 s runs instead of minutes of work.
     pytest.importorskip("matplotlib", reason="the plots extra is not installed")
     monkeypatch.chdir(tmp_path)
     argv = shlex.split(command)[1:]
-    assert main([*argv, "--members", "2", *QUICK]) == 0
+    assert main([*argv, "--members", "1", *QUICK]) == 0
     for flag in ("--json", "--report"):
         if flag in argv:
             assert Path(argv[argv.index(flag) + 1]).is_file()

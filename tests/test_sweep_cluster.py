@@ -104,9 +104,9 @@ def cluster(tmp_path):
         c.close()
 
 
-QUICK = ["--set", "duration=3.0", "--set", "eval_window=[0.0, 3.0]"]
+QUICK = ["--set", "duration=2.0", "--set", "eval_window=[0.0, 2.0]"]
 ARGV = ["sweep", "wet_patch", "--grid", "terrain.patches[0].mu=0.05,0.15,0.6", *QUICK]
-ARGV += ["--controllers", "paper_tc,uncompensated", "--batch", "1"]
+ARGV += ["--controllers", "paper_tc,uncompensated", "--members", "3", "--chunk", "1"]
 
 
 def _connect(address: str) -> DaskEngine:
@@ -130,7 +130,7 @@ def test_a_worker_killed_mid_sweep_costs_only_its_batches(cluster, tmp_path, mon
     cache = tmp_path / "dask.cache"
 
     def kill_in_the_middle():
-        # Two of six batches done, and the victim holds one: kill it there.
+        # Two of 18 batches done, and the victim holds one: kill it there.
         while victim.poll() is None and not stop.is_set():
             if len(list(cache.glob("*.json"))) >= 2:
                 held[:] = watcher.client.processing(workers=[address])[address]

@@ -59,17 +59,16 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         raise InputError(f"--baseline {args.baseline}: not one of --controllers")
     baseline = args.baseline or ("uncompensated" if "uncompensated" in controllers else None)
     plan = sweep.plan(
-        args.scenario, axes, controllers, args.members, set_overrides(args.set), args.batch
+        args.scenario, axes, controllers, args.members, set_overrides(args.set), args.chunk
     )
     name = plan.members[0][0].name
     json_label = "--json" if args.json is not None else "--json (default under out/)"
     json_arg = args.json if args.json is not None else Path("out") / f"{name}_sweep.json"
     plots = []
     if args.plots is not None:
-        import importlib.util
+        from ..experiments.plots import require_matplotlib
 
-        if importlib.util.find_spec("matplotlib") is None:
-            raise InputError('--plots: needs matplotlib; pip install "wmr_mj[plots]"')
+        require_matplotlib("--plots")
         plots = sweep_report.plot_files(check_folder("--plots", args.plots), name)
     outputs = [(json_label, json_arg), ("--report", args.report)]
     outputs += [("--plots", p) for p in plots]
@@ -105,7 +104,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 def add_sweep_parser(sub: Any) -> None:
     """Add the ``sweep`` subcommand to the CLI's subparsers."""
     from ..experiments.dask_engine import ENV_SCHEDULER
-    from ..experiments.sweep import DEFAULT_BATCH
+    from ..experiments.engine import CHUNK
 
     p = sub.add_parser("sweep", help="a grid of overrides x an ensemble x controllers")
     p.add_argument("scenario", metavar="SCENARIO", help="a scenario path or bundled name")
@@ -124,10 +123,10 @@ def add_sweep_parser(sub: Any) -> None:
         "--set", action="append", metavar="KEY=VALUE", help="override applied to every point"
     )
     p.add_argument(
-        "--batch",
+        "--chunk",
         type=int,
-        default=DEFAULT_BATCH,
-        help=f"members a unit of work (default: {DEFAULT_BATCH}); fixes the numbers' grouping",
+        default=CHUNK,
+        help=f"members a unit of work (default: {CHUNK}); numbers never depend on the workers",
     )
     where = p.add_argument_group("where it runs")
     where.add_argument("--workers", type=int, help="local worker processes (default: cores)")

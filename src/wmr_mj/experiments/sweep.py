@@ -1,6 +1,6 @@
 """Sweeps: a grid of scenario overrides, each point an ensemble run with every controller.
 
-The work is cut into fixed batches (one grid point, one controller, ``batch_size``
+The work is cut into fixed batches (one grid point, one controller, ``chunk``
 consecutive members), the same for every engine and worker count, so one command gives
 one set of numbers wherever it runs. An engine maps :func:`run_batch` over the batches;
 finished batches go to the resume cache as they arrive. The result is the sweep JSON of
@@ -13,34 +13,18 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any, Protocol, TypeVar
+from typing import Any
 
 from ..errors import InputError
 from ..scenario import Scenario
 from .cache import Cache, cache_key
+from .engine import CHUNK, Engine, chunks
+from .ensemble import ensemble
 from .grid import Axis, points, validate
-
-T = TypeVar("T")
-R = TypeVar("R")
-
-DEFAULT_BATCH = 4
-"""Members a batch runs by default: small enough to spread a point over many workers."""
+from .results import Chunk, compare_results, simulate_chunk
 
 UNTIMED = ("wall_time_s",)
-"""Metrics left out of a sweep's results: they measure the machine, not the controller."""
-
-
-class Engine(Protocol):
-    """Maps a function over items, in input order, reporting each result as it finishes."""
-
-    def map(
-        self,
-        fn: Callable[[T], R],
-        items: Sequence[T],
-        on_done: Callable[[int, R], None] | None = None,
-    ) -> list[R]:
-        """``[fn(x) for x in items]``; ``on_done(index, result)`` as each finishes."""
-        ...
+"""Metrics a sweep leaves empty (``null``): they measure the machine, not the controller."""
 
 
 @dataclass(frozen=True)
@@ -58,21 +42,9 @@ class Batch:
 
 
 def run_batch(batch: Batch) -> list[dict[str, Any]]:
-    """Run every member of ``batch``: one metrics dict a member, timings left out."""
-    from ..sim import simulate
-
-    out = []
-    for scenario in batch.scenarios:
-        run = simulate(scenario, batch.controller)
-        out.append({k: v for k, v in run.metrics.items() if k not in UNTIMED})
-    return out
-
-
-def _members(scenario: Scenario, members: int | None) -> list[Scenario]:
-    # The ensemble of the stats helper (issue 12) replaces this once it lands.
-    if members not in (None, 1):
-        raise InputError(f"--members {members}: ensembles are not available yet; use 1")
-    return [scenario]
+    """Run every member of ``batch`` as one chunk: a metrics dict a member, timings empty."""
+    runs = simulate_chunk(Chunk(batch.scenarios, batch.controller))
+    return [{**r.metrics, **dict.fromkeys(UNTIMED)} for r in runs]
 
 
 @dataclass(frozen=True)
@@ -93,7 +65,7 @@ def plan(
     controllers: Sequence[str],
     members: int | None = None,
     overrides: Mapping[str, Any] | None = None,
-    batch_size: int = DEFAULT_BATCH,
+    chunk: int = CHUNK,
 ) -> Plan:
     """Validate the whole sweep and cut it into batches; nothing runs.
 
@@ -103,15 +75,13 @@ def plan(
         controllers: registered controller names.
         members: ensemble members a point (default: the scenario's own count).
         overrides: ``--set`` overrides applied to every point before the grid's.
-        batch_size: members a batch; fixed by the command, never by the workers.
+        chunk: members a batch; fixed by the command, never by the workers.
 
     Raises:
-        InputError: a bad point (named), controller, member count or batch size.
+        InputError: a bad point (named), controller, member count or chunk size.
     """
     from ..control import registry
 
-    if isinstance(batch_size, bool) or batch_size < 1:
-        raise InputError(f"--batch: expected an integer >= 1, got {batch_size}")
     if not controllers:
         raise InputError("--controllers: expected names like paper,uncompensated")
     for i, c in enumerate(controllers):
@@ -120,21 +90,15 @@ def plan(
             raise InputError(f"--controllers: {c} is given twice")
     grid = points(axes)
     loaded = validate(scenario, dict(overrides or {}), grid)
-    ensembles = tuple(tuple(_members(s, members)) for s in loaded)
+    chunks(0, chunk)  # checks the size
+    ensembles = tuple(tuple(ensemble(s, members)) for s in loaded)
     batches = tuple(
-        Batch(p, c, k, ens[k : k + batch_size])
+        Batch(p, c, part.start, ens[part.start : part.stop])
         for p, ens in enumerate(ensembles)
         for c in controllers
-        for k in range(0, len(ens), batch_size)
+        for part in chunks(len(ens), chunk)
     )
     return Plan(scenario, tuple(axes), tuple(grid), ensembles, tuple(controllers), batches)
-
-
-def _point_results(
-    name: str, controllers: Sequence[str], per: Mapping[str, list[dict[str, Any]]]
-) -> dict[str, Any]:
-    # The compare JSON of one point; the stats helper's builder replaces this once it lands.
-    return {name: {c: {**per[c][0], "members": per[c]} for c in controllers}}
 
 
 def run(
@@ -182,7 +146,5 @@ def run(
             if b.point == p and value is not None:
                 per[b.controller].extend(value)
         name = sweep.members[p][0].name
-        out_points.append(
-            {"overrides": dict(point), "results": _point_results(name, sweep.controllers, per)}
-        )
+        out_points.append({"overrides": dict(point), "results": compare_results({name: per})})
     return {"axes": {a.key: list(a.values) for a in sweep.axes}, "points": out_points}

@@ -116,6 +116,7 @@ def write_plots(data: Mapping[str, Any], files: Sequence[Path], title: str) -> N
     controllers = _controllers(data)
     for (metric, label), path in zip(PLOT_METRICS, files, strict=True):
         fig, ax = plt.subplots(figsize=(6.4, 4.0))
+        drawn: list[float] = []
         for ci, controller in enumerate(controllers):
             for ri, others in enumerate(rest):
                 series = []
@@ -132,8 +133,11 @@ def write_plots(data: Mapping[str, Any], files: Sequence[Path], title: str) -> N
                 where = ", ".join(f"{k}={v}" for k, v in zip(axes[1:], others, strict=True))
                 name = f"{controller} ({where})" if others else controller
                 dash = ["-", "--", ":", "-."][ri % 4]
+                drawn += [v for v in value if math.isfinite(v)]
                 ax.plot(pos, value, marker="o", ms=3, label=name, color=f"C{ci}", ls=dash)
                 ax.fill_between(pos, lo, hi, color=f"C{ci}", alpha=0.18, lw=0)
+        if drawn and min(drawn) > 0 and max(drawn) > 30 * min(drawn):
+            ax.set_yscale("log")  # errors from millimetres to metres: each decade readable
         ax.set(xlabel=axes[0], ylabel=label, title=title)
         if not numeric:
             ax.set_xticks(pos, [_value_text(x) for x in xs])
