@@ -61,9 +61,11 @@ def member_plot(
             s = entry["summary"][metric]
             lo, hi = s["ci95"]
             if lo is not None and hi is not None and np.isfinite([lo, hi]).all():
+                # max(0, .): a point interval sits a rounding error off the mean
+                below, above = max(0.0, s["mean"] - lo), max(0.0, hi - s["mean"])
                 ax.errorbar(
-                    i + 0.32, s["mean"], yerr=[[s["mean"] - lo], [hi - s["mean"]]],
-                    fmt="_", color="k", capsize=3, lw=1,
+                    i + 0.32, s["mean"], yerr=[[below], [above]], fmt="_", color="k",
+                    capsize=3, lw=1,
                 )  # fmt: skip
         ax.set_xticks(range(len(per)), list(per), rotation=35, ha="right", fontsize=7)
         ax.set_title(scenario, fontsize=9)
