@@ -371,3 +371,20 @@ def test_encoder_feedback_chatters_on_a_bare_wheels_spin_mode() -> None:
         metrics = run(tire_model, armature)
         assert metrics["saturation_fraction"] < 0.05, tire_model
         assert metrics["rms_position_error_m"] < 0.05, tire_model
+
+
+@pytest.mark.parametrize("tire_model", TIRES)
+@pytest.mark.parametrize(("mu", "speed"), [(0.04, 0.3), (0.9, 3.0)])
+def test_a_sliding_patch_is_held_at_the_peak(tire_model: str, mu: float, speed: float) -> None:
+    # Shoved sideways past the peak: after a step the patch's stored deformation (the one the
+    # next step relaxes from) must sit exactly at the law's peak, utilisation 1 (rounding).
+    plant = MujocoPlant(RobotParams(), Terrain(mu), MujocoParams(tire=tire_model), 1e-3)
+    plant.data.qvel[plant.dof_adr["root"] + 1] = speed
+    for _ in range(10):  # 10 ms: past the peak's deformation (8 mm at mu 0.9), still sliding
+        plant.advance(1e-3)
+    contact = plant.batch.contact
+    assert contact is not None
+    kappa = contact.ux / contact.sig_x
+    alpha = np.arctan(contact.uy / contact.sig_y)
+    rho = contact.utilisation(kappa, alpha, np.full((1, 2), mu))
+    np.testing.assert_allclose(rho, 1.0, rtol=1e-12)

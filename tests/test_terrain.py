@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+import math
+
+import numpy as np
 import pytest
 
 from wmr_mj.errors import ParamError
-from wmr_mj.plants.terrain import Patch, Terrain
+from wmr_mj.plants.terrain import Patch, Terrain, TerrainIndex, patch_clearance
 
 
 def test_uniform_terrain_is_its_base_mu_everywhere() -> None:
@@ -86,3 +89,63 @@ def test_negative_base_mu_is_rejected() -> None:
     with pytest.raises(ParamError) as info:
         Terrain(mu=-1.0)
     assert info.value.key == "mu"
+
+
+# --------------------------------------------------------------------------- spatial index
+
+
+def _random_terrain(rng: np.random.Generator, n: int, span: float) -> Terrain:
+    patches = []
+    for i in range(n):
+        kind = ("rect", "circle", "strip")[i % 3] if i % 7 else "strip"
+        cx, cy = (float(v) for v in rng.uniform(-span, span, 2))
+        size = float(rng.uniform(0.05, span / 3))
+        mu = float(rng.uniform(0.0, 1.0))
+        if kind == "rect":
+            patches.append(Patch("rect", mu, x=(cx, cx + size), y=(cy, cy + size * 0.7)))
+        elif kind == "circle":
+            patches.append(Patch("circle", mu, center=(cx, cy), radius=size / 2))
+        elif rng.uniform() < 0.5:
+            patches.append(Patch("strip", mu, x=(cx, cx + size / 4)))
+        else:
+            patches.append(Patch("strip", mu, y=(cy, cy + size / 4)))
+    return Terrain(0.9, tuple(patches))
+
+
+@pytest.mark.parametrize(("n", "seed"), [(1, 0), (12, 1), (60, 2), (400, 3)])
+def test_index_gives_mu_at_exactly_and_a_conservative_clearance(n: int, seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    terrain = _random_terrain(rng, n, 5.0)
+    index = TerrainIndex(terrain)
+    # Random points, points on patch edges and corners (the closed boundary), and far away.
+    points = list(rng.uniform(-7.0, 7.0, (3000, 2)))
+    for p in terrain.patches[:50]:
+        if p.x is not None:
+            points += [(p.x[0], float(rng.uniform(-5, 5))), (p.x[1], float(rng.uniform(-5, 5)))]
+        if p.x is not None and p.y is not None:
+            points += [(p.x[0], p.y[0]), (p.x[1], p.y[1])]
+    points += [(50.0, -80.0), (-1e3, 0.0)]
+    for px, py in points:
+        px, py = float(px), float(py)
+        mu, clear = index.mu_and_clearance(px, py)
+        assert mu == terrain.mu_at(px, py) == index.mu_at(px, py), (px, py)
+        assert 0.0 <= clear <= patch_clearance(terrain, px, py) + 1e-12, (px, py)
+        # Within the clearance mu cannot change.
+        angle, frac = rng.uniform(0, 2 * math.pi), rng.uniform(0, 0.999)
+        qx, qy = px + frac * clear * math.cos(angle), py + frac * clear * math.sin(angle)
+        if math.isfinite(clear):
+            assert terrain.mu_at(qx, qy) == mu, (px, py, qx, qy)
+
+
+def test_index_of_many_small_patches_keeps_the_clearance_useful() -> None:
+    # 10,000 patches: the clearance is limited by the point's cell, not by the nearest of all.
+    rng = np.random.default_rng(4)
+    patches = tuple(
+        Patch("circle", 0.3, center=(float(x), float(y)), radius=0.2)
+        for x, y in rng.uniform(-50, 50, (10_000, 2))
+    )
+    index = TerrainIndex(Terrain(0.9, patches))
+    clears = [
+        index.mu_and_clearance(float(x), float(y))[1] for x, y in rng.uniform(-50, 50, (200, 2))
+    ]
+    assert np.median(clears) > 0.05  # cells of about 1 m: a resample every few centimetres at most

@@ -224,3 +224,30 @@ def test_utilisation_is_one_at_the_peak(mu: float) -> None:
     assert tire.mf_utilisation(0.6 * k_m, 0.8 * a_m, mu, C_K, C_A, **MF) == pytest.approx(1.0)
     assert tire.fiala_utilisation(0.0, 0.0, mu, C_K, C_A) == 0.0
     assert tire.fiala_utilisation(0.1, 0.0, 0.0, C_K, C_A) == math.inf
+
+
+@pytest.mark.parametrize("model", ["fiala", "magic_formula"])
+def test_the_hold_puts_a_sliding_slip_on_the_peak(model: str) -> None:
+    # Past the peak the plant holds the patch's deformation at the slip where the law peaks,
+    # along the same direction: its utilisation must be exactly 1 (rounding: 1e-12).
+    rng = np.random.default_rng(5)
+    if model == "fiala":
+        util = lambda k, a, mu: tire.fiala_utilisation(k, a, mu, C_K, C_A)  # noqa: E731
+        hold = tire.fiala_hold
+    else:
+        util = lambda k, a, mu: tire.mf_utilisation(k, a, mu, C_K, C_A, **MF)  # noqa: E731
+        hold = tire.mf_hold
+    kappa = rng.uniform(-1.0, 1.0, 2000)
+    alpha = rng.uniform(-1.5, 1.5, 2000)
+    mu = rng.choice([0.04, 0.1, 0.4, 0.9], 2000)
+    rho = util(kappa, alpha, mu)
+    slide = rho > 1.0
+    assert slide.sum() > 1000
+    held = util(*hold(kappa[slide], alpha[slide], rho[slide]), mu[slide])
+    np.testing.assert_allclose(held, 1.0, rtol=1e-12, atol=0)
+    # The earlier hold divided tan(alpha) by rho; under the Magic Formula that left it far
+    # past the peak: 1.03 on ice (mu 0.04) at 0.3 rad, 1.95 at 1.2 rad on dry ground.
+    if model == "magic_formula":
+        for m, a, expected in ((0.04, 0.3, 1.031), (0.9, 1.2, 1.951)):
+            r = util(0.0, a, m)
+            assert util(0.0, math.atan(math.tan(a) / r), m) == pytest.approx(expected, abs=1e-3)

@@ -1,1 +1,60 @@
-"""Plants: the MuJoCo robot on a friction field, and the paper's ideal model."""
+"""Plants: the MuJoCo robot on a friction field, and the paper's ideal model.
+
+:func:`structure_key` tells which scenarios can share one batch; :func:`build_batch` builds the
+:class:`wmr_mj.types.BatchPlant` for them (each member from ``scenario.plant_robot``, at its own
+initial pose, on its own terrain, with its own plant parameters).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Hashable, Sequence
+from typing import TYPE_CHECKING
+
+from ..errors import WmrError
+
+if TYPE_CHECKING:
+    from ..scenario import Scenario
+    from ..types import BatchPlant
+
+
+def structure_key(scenario: Scenario) -> Hashable:
+    """What scenarios must share to run in one batch.
+
+    The plant kind, physics and control step, the robot's geometry (``r``, ``b``) and, for
+    MuJoCo, the tyre kind. Everything else (mass, inertia, torque limit, terrain, initial
+    pose, solver and tyre parameters) may differ between members.
+    """
+    p = scenario.plant
+    robot = scenario.plant_robot
+    tire = p.mujoco.tire if p.kind == "mujoco" else None
+    return (p.kind, p.physics_dt, p.control_dt, robot.r, robot.b, tire)
+
+
+def build_batch(scenarios: Sequence[Scenario]) -> BatchPlant:
+    """The batched plant of ``scenarios``, member ``i`` built from ``scenarios[i]``.
+
+    Raises:
+        WmrError: if the scenarios are empty or their :func:`structure_key` differ.
+    """
+    if not scenarios:
+        raise WmrError("build_batch: no scenarios")
+    keys = {structure_key(s) for s in scenarios}
+    if len(keys) != 1:
+        raise WmrError(f"build_batch: scenarios of different structures {sorted(map(str, keys))}")
+    first = scenarios[0].plant
+    if first.kind == "ideal":
+        from .ideal import BatchIdealPlant
+
+        return BatchIdealPlant(
+            [s.plant_robot for s in scenarios],
+            [s.plant.ideal for s in scenarios],
+            first.physics_dt,
+            [s.initial for s in scenarios],
+        )
+    from .mujoco import BatchMujocoPlant, Member
+
+    members = [Member(s.plant_robot, s.terrain, s.plant.mujoco, s.initial) for s in scenarios]
+    return BatchMujocoPlant(members, first.physics_dt)
+
+
+__all__ = ["build_batch", "structure_key"]

@@ -38,15 +38,21 @@ static, ``m g / 2`` per wheel.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
+from types import SimpleNamespace
+from typing import Any
+
+import numpy as np
 
 from ..errors import require
-from ..types import Measurement, Pose, RobotParams, Truth
+from ..types import BatchMeasurement, BatchTruth, Measurement, Pose, RobotParams, Truth
 
 DISTURBANCES = ("paper", "none")
 GRAVITY = 9.81  # m/s^2, for the static normal load reported in the truth only
 
-State = tuple[float, float, float, float, float, float, float]
+State = tuple[Any, Any, Any, Any, Any, Any, Any]
+"""``(x, y, theta, v_w, omega_w, phi_L, phi_R)``: floats, or (B,) arrays for a batch."""
 
 
 def _number(value: object) -> bool:
@@ -121,24 +127,21 @@ class IdealPlantParams:
             )
 
 
-def slip_profile(t: float, p: IdealPlantParams) -> tuple[float, float, float]:
-    """Return the prescribed ``(s_L, s_R, u)`` at time ``t`` (s); ``u`` in m/s."""
+def slip_profile(t: Any, p: Any) -> tuple[Any, Any, Any]:
+    """Return the prescribed ``(s_L, s_R, u)`` at time ``t`` (s); ``u`` in m/s.
+
+    ``t`` and the fields of ``p`` (an :class:`IdealPlantParams`, or the same fields as (B,)
+    arrays) broadcast together.
+    """
     wt = p.slip_freq * t
     return (
-        p.slip_L + p.slip_amp_L * math.sin(wt),
-        p.slip_R + p.slip_amp_R * math.sin(wt + p.slip_phase_R),
-        p.skid_u + p.skid_amp * math.sin(p.skid_freq * t),
+        p.slip_L + p.slip_amp_L * np.sin(wt),
+        p.slip_R + p.slip_amp_R * np.sin(wt + p.slip_phase_R),
+        p.skid_u + p.skid_amp * np.sin(p.skid_freq * t),
     )
 
 
-def ideal_dynamics(
-    t: float,
-    state: State,
-    tau_L: float,
-    tau_R: float,
-    robot: RobotParams,
-    params: IdealPlantParams,
-) -> State:
+def ideal_dynamics(t: Any, state: Any, tau_L: Any, tau_R: Any, robot: Any, params: Any) -> State:
     """Time derivative of the ideal model's state.
 
     Args:
@@ -146,8 +149,8 @@ def ideal_dynamics(
         state: ``(x, y, theta, v_w, omega_w, phi_L, phi_R)`` in m, rad, m/s, rad/s, rad.
         tau_L: wheel torques, N m.
         tau_R: wheel torques, N m.
-        robot: the true robot.
-        params: model options.
+        robot: the true robot (or its fields ``r, b, m, I`` as (B,) arrays).
+        params: model options (or their fields as (B,) arrays).
 
     Returns:
         The derivative, same layout (m/s, rad/s, m/s^2, rad/s^2, rad/s).
@@ -162,46 +165,154 @@ def ideal_dynamics(
     g_R = (1.0 - s_R) * v_R
     v = 0.5 * (g_L + g_R)
     omega = (g_R - g_L) / (2.0 * b)
-    c, s = math.cos(theta), math.sin(theta)
+    c, s = np.cos(theta), np.sin(theta)
     F = (tau_R + tau_L) / r
     M = b * (tau_R - tau_L) / r
-    if params.disturbance == "paper":
-        decay = math.exp(-t)
-        dv = (F - omega_w - decay * math.cos(t)) / (robot.m + 0.3)
-        domega = (M - v_w - decay * math.sin(t)) / (robot.I + 0.2)
-    else:
-        dv = F / robot.m
-        domega = M / robot.I
-    return (v * c - u * s, v * s + u * c, omega, dv, domega, v_L / r, v_R / r)
+    paper = np.asarray(params.disturbance) == "paper"
+    decay = np.exp(-t)
+    dv = np.where(paper, (F - omega_w - decay * np.cos(t)) / (robot.m + 0.3), F / robot.m)
+    domega = np.where(paper, (M - v_w - decay * np.sin(t)) / (robot.I + 0.2), M / robot.I)
+    return (v * c - u * s, v * s + u * c, omega, dv[()], domega[()], v_L / r, v_R / r)
 
 
-def _rk4(
-    t: float,
-    y: State,
-    h: float,
-    tau_L: float,
-    tau_R: float,
-    robot: RobotParams,
-    p: IdealPlantParams,
-) -> State:
-    f = ideal_dynamics
-    k1 = f(t, y, tau_L, tau_R, robot, p)
-    half = 0.5 * h
-    y2 = tuple(a + half * k for a, k in zip(y, k1, strict=True))
-    k2 = f(t + half, y2, tau_L, tau_R, robot, p)  # type: ignore[arg-type]
-    y3 = tuple(a + half * k for a, k in zip(y, k2, strict=True))
-    k3 = f(t + half, y3, tau_L, tau_R, robot, p)  # type: ignore[arg-type]
-    y4 = tuple(a + h * k for a, k in zip(y, k3, strict=True))
-    k4 = f(t + h, y4, tau_L, tau_R, robot, p)  # type: ignore[arg-type]
-    sixth = h / 6.0
-    return tuple(  # type: ignore[return-value]
-        a + sixth * (p1 + 2.0 * p2 + 2.0 * p3 + p4)
-        for a, p1, p2, p3, p4 in zip(y, k1, k2, k3, k4, strict=True)
-    )
+def _fields(items: Sequence[Any], names: Sequence[str]) -> SimpleNamespace:
+    """The named fields of ``items`` as (B,) arrays (strings stay strings)."""
+    return SimpleNamespace(**{k: np.array([getattr(x, k) for x in items]) for k in names})
+
+
+_PARAM_FIELDS = (
+    "disturbance", "slip_L", "slip_R", "slip_amp_L", "slip_amp_R", "slip_freq", "slip_phase_R",
+    "skid_u", "skid_amp", "skid_freq", "mu",
+)  # fmt: skip
+
+
+class BatchIdealPlant:
+    """B copies of the paper's ideal model, integrated together by RK4 over (B,) arrays.
+
+    Implements :class:`wmr_mj.types.BatchPlant`; each member has its own robot, options and
+    initial pose, one RK4 step ``physics_dt`` for all. Torques are held over each advance.
+
+    Args:
+        robots: each member's true robot.
+        params: each member's model options.
+        physics_dt: RK4 step, s.
+        initials: each member's initial pose.
+    """
+
+    def __init__(
+        self,
+        robots: Sequence[RobotParams],
+        params: Sequence[IdealPlantParams],
+        physics_dt: float,
+        initials: Sequence[Pose],
+    ) -> None:
+        require(
+            _number(physics_dt) and physics_dt > 0, "physics_dt", "a number > 0 (s)", physics_dt
+        )
+        self.robots, self.params = tuple(robots), tuple(params)
+        self._robot = _fields(robots, ("r", "b", "m", "I", "torque_limit"))
+        self._p = _fields(params, _PARAM_FIELDS)
+        self._h = physics_dt
+        n = len(robots)
+        self._steps = np.zeros(n, dtype=np.int64)
+        self._y = np.array(
+            [
+                [s.x, s.y, s.theta, p.v0, p.omega0, 0.0, 0.0]
+                for s, p in zip(initials, params, strict=True)
+            ]
+        ).T.copy()  # (7, B)
+        self._tau = np.zeros((2, n))
+
+    @property
+    def size(self) -> int:
+        """B, the number of members."""
+        return self._y.shape[1]
+
+    @property
+    def physics_steps(self) -> np.ndarray:
+        """RK4 steps each member has taken, (B,) int64."""
+        return self._steps.copy()
+
+    @property
+    def state(self) -> np.ndarray:
+        """``(x, y, theta, v_w, omega_w, phi_L, phi_R)`` of every member, (7, B)."""
+        return self._y.copy()
+
+    @property
+    def applied(self) -> np.ndarray:
+        """The clipped torques ``(tau_L, tau_R)`` being applied, (2, B) N m."""
+        return self._tau.copy()
+
+    def apply(self, tau_L: np.ndarray, tau_R: np.ndarray) -> None:
+        """Hold wheel torques (B,) N m, clipped at each member's limit (NaN stays NaN)."""
+        lim = self._robot.torque_limit
+        tau = np.array([tau_L, tau_R], dtype=float)
+        # comparisons, not clip: a NaN torque must stay NaN so problems() reports it
+        self._tau = np.where(tau > lim, lim, np.where(tau < -lim, -lim, tau))
+
+    def advance(self, dt: float, active: np.ndarray) -> None:
+        """Integrate ``dt`` seconds, a whole number of RK4 steps, for the ``active`` members."""
+        h = self._h
+        n = round(dt / h)
+        if n < 1 or abs(n * h - dt) > 1e-9 * max(1.0, dt):
+            raise ValueError(f"dt = {dt} s is not a whole number of physics steps {h} s")
+        on = np.asarray(active, dtype=bool)
+        tau_L, tau_R = self._tau
+        robot, p = self._robot, self._p
+        f = ideal_dynamics
+        y, k = self._y, self._steps.copy()
+        half, sixth = 0.5 * h, h / 6.0
+        for _ in range(n):
+            t = k * h
+            k1 = np.array(f(t, y, tau_L, tau_R, robot, p))
+            k2 = np.array(f(t + half, y + half * k1, tau_L, tau_R, robot, p))
+            k3 = np.array(f(t + half, y + half * k2, tau_L, tau_R, robot, p))
+            k4 = np.array(f(t + h, y + h * k3, tau_L, tau_R, robot, p))
+            y = np.where(on, y + sixth * (k1 + 2.0 * k2 + 2.0 * k3 + k4), y)
+            k = k + on
+        self._y, self._steps = y, k
+
+    def _rates(self) -> State:
+        zero = np.zeros(self.size)
+        return ideal_dynamics(self._steps * self._h, self._y, zero, zero, self._robot, self._p)
+
+    def measure(self) -> BatchMeasurement:
+        """Ideal sensors of every member: pose, pose rates, gyro, encoder angles and rates."""
+        x, y, theta, _, _, phi_L, phi_R = self._y
+        dx, dy, dth, _, _, psi_L, psi_R = self._rates()
+        t = float(self._steps.max()) * self._h
+        return BatchMeasurement(t, x.copy(), y.copy(), theta.copy(), dx, dy, dth, phi_L.copy(),
+                                phi_R.copy(), psi_L, psi_R)  # fmt: skip
+
+    def truth(self) -> BatchTruth:
+        """Ground truth: pose, body velocity, prescribed slip and skid; static normal load."""
+        x, y, theta = self._y[:3]
+        dx, dy, dth, _, _, _, _ = self._rates()
+        s_L, s_R, u = slip_profile(self._steps * self._h, self._p)
+        c, s = np.cos(theta), np.sin(theta)
+        normal = 0.5 * self._robot.m * GRAVITY
+        mu, one, zero = self._p.mu.astype(float), np.ones(self.size), np.zeros(self.size)
+        return BatchTruth(
+            x.copy(), y.copy(), theta.copy(), dx * c + dy * s, dth, u, s_L, s_R, mu, mu.copy(),
+            normal, normal.copy(), one, one.copy(), zero, zero.copy(), zero.copy(), zero.copy(),
+            zero.copy(), zero.copy(),
+        )  # fmt: skip
+
+    def problems(self) -> dict[int, str]:
+        """Members whose state is no longer finite."""
+        bad = ~np.isfinite(self._y).all(axis=0)
+        return {
+            int(i): f"ideal plant: non-finite state at t = {self._steps[i] * self._h:.6g} s: "
+            f"{tuple(self._y[:, i].tolist())}"
+            for i in np.flatnonzero(bad)
+        }
+
+
+_ONE = np.ones(1, dtype=bool)
 
 
 class IdealPlant:
-    """The paper's ideal model as a :class:`~wmr_mj.types.Plant`.
+    """The paper's ideal model as a :class:`~wmr_mj.types.Plant`: a batch of one.
 
     Args:
         robot: the true robot (``r``, ``b``, ``m``, ``I``, ``torque_limit``).
@@ -214,109 +325,55 @@ class IdealPlant:
     def __init__(
         self, robot: RobotParams, params: IdealPlantParams, physics_dt: float, initial: Pose
     ) -> None:
-        require(
-            _number(physics_dt) and physics_dt > 0, "physics_dt", "a number > 0 (s)", physics_dt
-        )
         self.robot = robot
         self.params = params
+        self.batch = BatchIdealPlant([robot], [params], physics_dt, [initial])
         self._h = physics_dt
-        self._steps = 0
-        self._state: State = (
-            initial.x,
-            initial.y,
-            initial.theta,
-            params.v0,
-            params.omega0,
-            0.0,
-            0.0,
-        )
-        self._tau = (0.0, 0.0)
 
     @property
     def time(self) -> float:
         """Simulated time, s."""
-        return self._steps * self._h
+        return self.physics_steps * self._h
 
     @property
     def physics_steps(self) -> int:
         """RK4 steps taken so far."""
-        return self._steps
+        return int(self.batch.physics_steps[0])
 
     @property
-    def state(self) -> State:
+    def state(self) -> tuple[float, ...]:
         """``(x, y, theta, v_w, omega_w, phi_L, phi_R)`` now."""
-        return self._state
+        return tuple(self.batch.state[:, 0].tolist())
 
     def apply(self, tau_L: float, tau_R: float) -> None:
         """Hold wheel torques (N m), clipped at ``robot.torque_limit``, for the next advance."""
-        lim = self.robot.torque_limit
-        # comparisons, not min/max: a NaN torque must stay NaN so problem() reports it
-        self._tau = (
-            lim if tau_L > lim else (-lim if tau_L < -lim else tau_L),
-            lim if tau_R > lim else (-lim if tau_R < -lim else tau_R),
-        )
+        self.batch.apply(np.array([tau_L], dtype=float), np.array([tau_R], dtype=float))
 
     @property
     def applied(self) -> tuple[float, float]:
         """The clipped torques ``(tau_L, tau_R)`` being applied, N m."""
-        return self._tau
+        tau = self.batch.applied[:, 0].tolist()
+        return tau[0], tau[1]
 
     def advance(self, dt: float) -> None:
         """Integrate ``dt`` seconds, a whole number of ``physics_dt`` steps."""
-        n = round(dt / self._h)
-        if n < 1 or abs(n * self._h - dt) > 1e-9 * max(1.0, dt):
-            raise ValueError(f"dt = {dt} s is not a whole number of physics steps {self._h} s")
-        tau_L, tau_R = self._tau
-        robot, p, h = self.robot, self.params, self._h
-        y = self._state
-        k = self._steps
-        for _ in range(n):
-            y = _rk4(k * h, y, h, tau_L, tau_R, robot, p)
-            k += 1
-        self._state = y
-        self._steps = k
-
-    def _rates(self) -> tuple[float, float, float, float, float, float, float]:
-        t = self.time
-        phi_L, phi_R = self._state[5], self._state[6]
-        dx, dy, dth, _, _, dphi_L, dphi_R = ideal_dynamics(
-            t, self._state, 0.0, 0.0, self.robot, self.params
-        )
-        return dx, dy, dth, dphi_L, dphi_R, phi_L, phi_R
+        self.batch.advance(dt, _ONE)
 
     def measure(self) -> Measurement:
         """Ideal sensors: pose, pose rates, gyro, encoder angles and rates."""
-        x, y, theta = self._state[:3]
-        dx, dy, dth, psi_L, psi_R, phi_L, phi_R = self._rates()
-        return Measurement(self.time, x, y, theta, dx, dy, dth, phi_L, phi_R, psi_L, psi_R)
+        m = self.batch.measure()
+        return Measurement(m.t, *(float(getattr(m, k)[0]) for k in _MEAS))
 
     def truth(self) -> Truth:
         """Ground truth: pose, body velocity, prescribed slip and skid."""
-        t = self.time
-        x, y, theta = self._state[:3]
-        dx, dy, dth, _, _, _, _ = self._rates()
-        s_L, s_R, u = slip_profile(t, self.params)
-        c, s = math.cos(theta), math.sin(theta)
-        normal = 0.5 * self.robot.m * GRAVITY
-        return Truth(
-            x,
-            y,
-            theta,
-            dx * c + dy * s,
-            dth,
-            u,
-            s_L,
-            s_R,
-            self.params.mu,
-            self.params.mu,
-            normal,
-            normal,
-            True,
-            True,
-        )
+        t = self.batch.truth()
+        v = {k: float(getattr(t, k)[0]) for k in _TRUTH if not k.startswith("contact")}
+        return Truth(**v, contact_L=True, contact_R=True)  # type: ignore[arg-type]
 
     def problem(self) -> str | None:
         """Return a message if the state is no longer finite, else None."""
-        if all(math.isfinite(value) for value in self._state):
-            return None
-        return f"ideal plant: non-finite state at t = {self.time:.6g} s: {self._state}"
+        return self.batch.problems().get(0)
+
+
+_MEAS = ("x", "y", "theta", "xdot", "ydot", "yaw_rate", "phi_L", "phi_R", "psi_L", "psi_R")
+_TRUTH = tuple(BatchTruth.__slots__)  # type: ignore[attr-defined]

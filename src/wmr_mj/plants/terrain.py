@@ -109,3 +109,143 @@ class Terrain:
             if patch.contains(px, py):
                 return patch.mu
         return self.mu
+
+
+def patch_clearance(terrain: Terrain, px: float, py: float) -> float:
+    """Distance from the floor point ``(px, py)`` to the nearest patch boundary, m.
+
+    Within that distance no patch's :meth:`Patch.contains` can change (patches are closed
+    sets), so neither can :meth:`Terrain.mu_at`; ``inf`` without patches.
+    """
+    return min((_clearance(p, px, py) for p in terrain.patches), default=math.inf)
+
+
+def _clearance(patch: Patch, px: float, py: float) -> float:
+    """Distance from ``(px, py)`` to ``patch``'s boundary, m."""
+    if patch.shape == "circle":
+        cx, cy = patch.center  # type: ignore[misc]
+        return abs(math.hypot(px - cx, py - cy) - patch.radius)  # type: ignore[operator]
+    gaps = []  # signed distance inside (+) / outside (-) each extent
+    if patch.x is not None:
+        gaps.append(min(px - patch.x[0], patch.x[1] - px))
+    if patch.y is not None:
+        gaps.append(min(py - patch.y[0], patch.y[1] - py))
+    if all(g >= 0 for g in gaps):
+        return min(gaps)  # inside: to the nearest edge
+    return math.hypot(*(min(g, 0.0) for g in gaps))  # outside: to the box
+
+
+def _bounds(patch: Patch) -> tuple[float, float, float, float]:
+    """Bounding box ``(x_lo, x_hi, y_lo, y_hi)`` of a bounded patch (a rect or a circle), m."""
+    if patch.shape == "circle":
+        cx, cy = patch.center  # type: ignore[misc]
+        rad = float(patch.radius)  # type: ignore[arg-type]
+        return cx - rad, cx + rad, cy - rad, cy + rad
+    return (*patch.x, *patch.y)  # type: ignore[misc]
+
+
+CELL_MARGIN = 1e-9
+"""Taken off the distance to a grid cell's edge, m: the float mapping of points to cells may
+place a cell's edge a few ulps from where the arithmetic puts it."""
+
+
+class TerrainIndex:
+    """A terrain prepared for many look-ups: ``mu`` at a point and the clearance around it.
+
+    Rects and circles go into a uniform grid of their bounding boxes (about one patch a cell);
+    strips, unbounded along one axis, stay in a list of their own. A look-up checks the
+    patches listed in the point's cell and every strip, and gives exactly
+    :meth:`Terrain.mu_at`'s answer (the same :meth:`Patch.contains`, the highest index wins).
+    The clearance is the distance to the nearest boundary of those patches or to the cell's
+    edge (a patch not listed in the cell does not reach into it), whichever is less.
+
+    Args:
+        terrain: the friction field.
+    """
+
+    def __init__(self, terrain: Terrain) -> None:
+        self.terrain = terrain
+        patches = terrain.patches
+        self._strips = [i for i, p in enumerate(patches) if p.shape == "strip"]
+        boxed = [i for i, p in enumerate(patches) if p.shape != "strip"]
+        self._cells: list[list[int]] = []
+        self._nx = self._ny = 0
+        if not boxed:
+            return
+        boxes = [_bounds(patches[i]) for i in boxed]
+        self._x0 = min(b[0] for b in boxes)
+        self._y0 = min(b[2] for b in boxes)
+        width = max(max(b[1] for b in boxes) - self._x0, 1e-6)
+        height = max(max(b[3] for b in boxes) - self._y0, 1e-6)
+        side = math.sqrt(width * height / len(boxed))  # about one patch a cell
+        self._nx = max(1, min(1024, math.ceil(width / side)))
+        self._ny = max(1, min(1024, math.ceil(height / side)))
+        self._cw, self._ch = width / self._nx, height / self._ny
+        self._cells = [[] for _ in range(self._nx * self._ny)]
+        for i, (x_lo, x_hi, y_lo, y_hi) in zip(boxed, boxes, strict=True):
+            i0, i1 = self._col(x_lo), self._col(x_hi)
+            j0, j1 = self._row(y_lo), self._row(y_hi)
+            for j in range(j0, j1 + 1):
+                for k in range(i0, i1 + 1):
+                    self._cells[j * self._nx + k].append(i)  # ascending: patches in order
+
+    def _col(self, px: float) -> int:
+        return min(self._nx - 1, max(0, math.floor((px - self._x0) / self._cw)))
+
+    def _row(self, py: float) -> int:
+        return min(self._ny - 1, max(0, math.floor((py - self._y0) / self._ch)))
+
+    def _cell(self, px: float, py: float) -> tuple[list[int], float]:
+        """The bounded patches that may contain ``(px, py)``, and a distance none else reaches."""
+        if not self._cells:
+            return [], math.inf
+        k, j = self._col(px), self._row(py)
+        x_lo, y_lo = self._x0 + k * self._cw, self._y0 + j * self._ch
+        x_hi, y_hi = x_lo + self._cw, y_lo + self._ch
+        # Past the grid's outer edges nothing lies: there the cell is open.
+        cell = self._cells[j * self._nx + k]
+        out = _outside(px, py, self._x0, self._x0 + self._nx * self._cw, self._y0,
+                       self._y0 + self._ny * self._ch)  # fmt: skip
+        if out > 0.0:  # outside the grid: every patch not listed lies in the grid, farther
+            return cell, max(0.0, out - CELL_MARGIN)
+        # Inside: an unlisted patch lies beyond the cell's inner edges (nothing lies past
+        # the grid's outer ones).
+        edge = min(
+            px - x_lo if k > 0 else math.inf,
+            x_hi - px if k < self._nx - 1 else math.inf,
+            py - y_lo if j > 0 else math.inf,
+            y_hi - py if j < self._ny - 1 else math.inf,
+        )
+        return cell, max(0.0, edge - CELL_MARGIN)
+
+    def mu_at(self, px: float, py: float) -> float:
+        """:meth:`Terrain.mu_at` at ``(px, py)``, m."""
+        patches = self.terrain.patches
+        best = -1
+        for i in self._strips:
+            if i > best and patches[i].contains(px, py):
+                best = i
+        for i in reversed(self._cell(px, py)[0]):
+            if i <= best:
+                break
+            if patches[i].contains(px, py):
+                best = i
+                break
+        return patches[best].mu if best >= 0 else self.terrain.mu
+
+    def mu_and_clearance(self, px: float, py: float) -> tuple[float, float]:
+        """``mu`` at ``(px, py)`` and a distance within which it cannot change, m."""
+        patches = self.terrain.patches
+        cell, nearest = self._cell(px, py)
+        for i in self._strips:
+            nearest = min(nearest, _clearance(patches[i], px, py))
+        for i in cell:
+            nearest = min(nearest, _clearance(patches[i], px, py))
+        return self.mu_at(px, py), nearest
+
+
+def _outside(px: float, py: float, x_lo: float, x_hi: float, y_lo: float, y_hi: float) -> float:
+    """Distance from ``(px, py)`` to the box, m; 0 inside it."""
+    dx = max(x_lo - px, 0.0, px - x_hi)
+    dy = max(y_lo - py, 0.0, py - y_hi)
+    return math.hypot(dx, dy)

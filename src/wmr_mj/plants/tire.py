@@ -1,7 +1,9 @@
 """Tire force laws: the Fiala brush model and Pacejka's Magic Formula, with combined slip.
 
 Plain functions of slip, normal load and friction coefficient, so they can be tested as
-mathematics; :class:`wmr_mj.plants.mujoco.MujocoPlant` evaluates them every physics step.
+mathematics; the MuJoCo plant evaluates them every physics step over a whole batch.
+Every law takes
+scalars or numpy arrays (broadcast together) and returns numpy values of their shape.
 
 Conventions (one wheel, its own ground frame: ``x`` forward along the wheel's heading, ``y`` to
 its left, ``z`` up):
@@ -32,29 +34,41 @@ from __future__ import annotations
 import functools
 import math
 
+import numpy as np
+
 TIRE_MODELS: tuple[str, ...] = ("coulomb", "fiala", "magic_formula")
 """Names a scenario may give ``plant.mujoco.tire``; ``coulomb`` is MuJoCo's own contact."""
+
+Array = np.ndarray | float
+
+
+def _safe(den: np.ndarray, ok: np.ndarray) -> np.ndarray:
+    """``den`` where ``ok``, 1 elsewhere: a denominator whose unused lanes cannot warn."""
+    return np.where(ok, den, 1.0)
 
 
 # --------------------------------------------------------------------------- slips
 
 
-def slip_ratio(v_roll: float, v_x: float) -> float:
-    """Longitudinal slip ratio ``(V_r - V_x) / max(|V_r|, |V_x|)``, in [-1, 1].
+def slip_ratio(v_roll: Array, v_x: Array, guard: float = 0.0) -> np.ndarray:
+    """Longitudinal slip ratio ``(V_r - V_x) / max(|V_r|, |V_x|, guard)``, in [-1, 1].
 
     Args:
         v_roll: rolling speed ``r Omega`` of the wheel surface, m/s.
         v_x: ground speed of the hub along the wheel's heading, m/s.
+        guard: smallest denominator, m/s (0: none).
 
     Returns:
-        The slip ratio; 0 when both speeds are 0.
+        The slip ratio; 0 where the denominator is 0.
 
     """
-    den = max(abs(v_roll), abs(v_x))
-    return 0.0 if den == 0.0 else (v_roll - v_x) / den
+    v_roll, v_x = np.asarray(v_roll, dtype=float), np.asarray(v_x, dtype=float)
+    den = np.maximum(np.maximum(np.abs(v_roll), np.abs(v_x)), guard)
+    ok = den != 0.0
+    return np.where(ok, (v_roll - v_x) / _safe(den, ok), 0.0)[()]
 
 
-def slip_angle(v_y: float, v_x: float, guard: float = 1e-2) -> float:
+def slip_angle(v_y: Array, v_x: Array, guard: float = 1e-2) -> np.ndarray:
     """Slip angle ``atan(V_y / max(|V_x|, guard))``, rad.
 
     Args:
@@ -67,10 +81,10 @@ def slip_angle(v_y: float, v_x: float, guard: float = 1e-2) -> float:
         The slip angle in (-pi/2, pi/2).
 
     """
-    return math.atan(v_y / max(abs(v_x), guard))
+    return np.arctan(np.asarray(v_y, dtype=float) / np.maximum(np.abs(v_x), guard))
 
 
-def relax(u: float, v_slip: float, v_ref: float, sigma: float, dt: float) -> float:
+def relax(u: Array, v_slip: Array, v_ref: Array, sigma: Array, dt: float) -> np.ndarray:
     """One implicit-Euler step of the relaxation-length model ``du/dt = V_s - |V_ref| u / sigma``.
 
     ``u`` is the contact patch's deformation (m); the transient slip is ``u / sigma``. In a
@@ -89,13 +103,13 @@ def relax(u: float, v_slip: float, v_ref: float, sigma: float, dt: float) -> flo
         The deformation at the end of the step, m.
 
     """
-    return (u + dt * v_slip) / (1.0 + dt * abs(v_ref) / sigma)
+    return (u + dt * np.asarray(v_slip, dtype=float)) / (1.0 + dt * np.abs(v_ref) / sigma)
 
 
 # --------------------------------------------------------------------------- Fiala
 
 
-def fiala_pure(stiffness_slip: float, f_max: float) -> float:
+def fiala_pure(stiffness_slip: Array, f_max: Array) -> np.ndarray:
     """The brush model's force for one slip direction, N (odd in the slip).
 
     ``F = s - s^2 / (3 F_max) + s^3 / (27 F_max^2)`` below full sliding ``|s| < 3 F_max``, and
@@ -110,11 +124,11 @@ def fiala_pure(stiffness_slip: float, f_max: float) -> float:
         The force, N, with the sign of ``stiffness_slip``.
 
     """
-    if f_max <= 0.0:
-        return 0.0
-    x = abs(stiffness_slip) / (3.0 * f_max)
-    mag = f_max if x >= 1.0 else f_max * (1.0 - (1.0 - x) ** 3)
-    return math.copysign(mag, stiffness_slip)
+    s, f_max = np.asarray(stiffness_slip, dtype=float), np.asarray(f_max, dtype=float)
+    ok = f_max > 0.0
+    x = np.abs(s) / (3.0 * _safe(f_max, ok))
+    mag = np.where(x >= 1.0, f_max, f_max * (1.0 - (1.0 - np.minimum(x, 1.0)) ** 3))
+    return np.where(ok, np.copysign(mag, s), 0.0)[()]
 
 
 def fiala_pure_inverse(force: float, f_max: float) -> float:
@@ -137,13 +151,13 @@ def fiala_pure_inverse(force: float, f_max: float) -> float:
 
 
 def fiala(
-    kappa: float,
-    alpha: float,
-    fz: float,
-    mu: float,
-    c_kappa: float,
-    c_alpha: float,
-) -> tuple[float, float]:
+    kappa: Array,
+    alpha: Array,
+    fz: Array,
+    mu: Array,
+    c_kappa: Array,
+    c_alpha: Array,
+) -> tuple[np.ndarray, np.ndarray]:
     """Fiala brush model with combined slip: ``(F_x, F_y)``, N.
 
     The two stiffness-weighted slips ``s_x = c_kappa F_z kappa`` and ``s_y = c_alpha F_z
@@ -163,21 +177,19 @@ def fiala(
         ``(F_x, F_y)`` in the wheel's ground frame, N.
 
     """
+    fz = np.asarray(fz, dtype=float)
     f_max = mu * fz
-    if f_max <= 0.0:
-        return 0.0, 0.0
     s_x = c_kappa * fz * kappa
-    s_y = c_alpha * fz * math.tan(alpha)
-    s = math.hypot(s_x, s_y)
-    if s == 0.0:
-        return 0.0, 0.0
-    scale = fiala_pure(s, f_max) / s
-    return scale * s_x, -scale * s_y
+    s_y = c_alpha * fz * np.tan(alpha)
+    s = np.hypot(s_x, s_y)
+    ok = (f_max > 0.0) & (s != 0.0)
+    scale = np.where(ok, fiala_pure(s, f_max) / _safe(s, ok), 0.0)
+    return (scale * s_x)[()], (-scale * s_y)[()]
 
 
 def fiala_utilisation(
-    kappa: float, alpha: float, mu: float, c_kappa: float, c_alpha: float
-) -> float:
+    kappa: Array, alpha: Array, mu: Array, c_kappa: Array, c_alpha: Array
+) -> np.ndarray:
     """Combined slip of :func:`fiala` relative to full sliding: 1 where the force peaks.
 
     ``hypot(c_kappa kappa, c_alpha tan(alpha)) / (3 mu)``; the local slope of the force curve
@@ -194,16 +206,34 @@ def fiala_utilisation(
         ``rho >= 0`` (``inf`` on a frictionless floor with any slip).
 
     """
-    s = math.hypot(c_kappa * kappa, c_alpha * math.tan(alpha))
-    if s == 0.0:
-        return 0.0
-    return s / (3.0 * mu) if mu > 0.0 else math.inf
+    mu = np.asarray(mu, dtype=float)
+    s = np.hypot(c_kappa * np.asarray(kappa, dtype=float), c_alpha * np.tan(alpha))
+    ok = mu > 0.0
+    return np.where(s == 0.0, 0.0, np.where(ok, s / (3.0 * _safe(mu, ok)), math.inf))[()]
+
+
+def fiala_hold(kappa: Array, alpha: Array, rho: Array) -> tuple[np.ndarray, np.ndarray]:
+    """The slip ``(kappa', alpha')`` in the direction of ``(kappa, alpha)`` where Fiala peaks.
+
+    :func:`fiala_utilisation` is proportional to the length of ``(kappa, tan alpha)``, so
+    both divided by ``rho`` have a utilisation of exactly 1 (rounding aside).
+
+    Args:
+        kappa: slip ratio.
+        alpha: slip angle, rad.
+        rho: their :func:`fiala_utilisation` (> 0).
+
+    Returns:
+        ``(kappa / rho, atan(tan(alpha) / rho))``.
+
+    """
+    return np.asarray(kappa, dtype=float) / rho, np.arctan(np.tan(alpha) / rho)
 
 
 # --------------------------------------------------------------------------- Magic Formula
 
 
-def mf_pure(slip: float, B: float, C: float, D: float, E: float) -> float:
+def mf_pure(slip: Array, B: Array, C: Array, D: Array, E: Array) -> np.ndarray:
     """Pacejka's Magic Formula ``D sin(C atan(B k - E (B k - atan(B k))))`` (odd in ``k``).
 
     Args:
@@ -217,8 +247,8 @@ def mf_pure(slip: float, B: float, C: float, D: float, E: float) -> float:
         The force, N.
 
     """
-    bk = B * slip
-    return D * math.sin(C * math.atan(bk - E * (bk - math.atan(bk))))
+    bk = B * np.asarray(slip, dtype=float)
+    return D * np.sin(C * np.arctan(bk - E * (bk - np.arctan(bk))))
 
 
 @functools.lru_cache(maxsize=64)
@@ -245,18 +275,55 @@ def mf_peak_argument(C: float, E: float) -> float:
     return y
 
 
+def mf_peak_args(C_x: Array, E_x: Array, C_y: Array, E_y: Array) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`mf_peak_argument` of both directions, element by element (arrays allowed)."""
+    peak = np.frompyfunc(mf_peak_argument, 2, 1)
+    return np.asarray(peak(C_x, E_x), dtype=float), np.asarray(peak(C_y, E_y), dtype=float)
+
+
+def mf_peak_slips(
+    mu: Array,
+    c_kappa: Array,
+    c_alpha: Array,
+    C_x: Array,
+    E_x: Array,
+    C_y: Array,
+    E_y: Array,
+    peak_args: tuple[np.ndarray, np.ndarray] | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Peak slips ``(kappa_m, alpha_m)`` of the Magic Formula's pure curves (``B = c / (C mu)``).
+
+    Args:
+        mu: friction coefficient (> 0).
+        c_kappa: longitudinal slip stiffness per unit load, 1.
+        c_alpha: cornering stiffness per unit load, 1/rad.
+        C_x: longitudinal shape factor.
+        E_x: longitudinal curvature factor.
+        C_y: lateral shape factor.
+        E_y: lateral curvature factor.
+        peak_args: :func:`mf_peak_args` of the shape factors, if already known.
+
+    Returns:
+        ``kappa_m`` and ``alpha_m`` (rad), the slips where ``B k`` is :func:`mf_peak_argument`.
+
+    """
+    y_x, y_y = mf_peak_args(C_x, E_x, C_y, E_y) if peak_args is None else peak_args
+    return y_x * C_x * mu / c_kappa, y_y * C_y * mu / c_alpha
+
+
 def magic_formula(
-    kappa: float,
-    alpha: float,
-    fz: float,
-    mu: float,
-    c_kappa: float,
-    c_alpha: float,
-    C_x: float = 1.65,
-    E_x: float = 0.5,
-    C_y: float = 1.3,
-    E_y: float = -0.35,
-) -> tuple[float, float]:
+    kappa: Array,
+    alpha: Array,
+    fz: Array,
+    mu: Array,
+    c_kappa: Array,
+    c_alpha: Array,
+    C_x: Array = 1.65,
+    E_x: Array = 0.5,
+    C_y: Array = 1.3,
+    E_y: Array = -0.35,
+    peak_args: tuple[np.ndarray, np.ndarray] | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
     """Magic Formula for each direction, combined by normalised slip: ``(F_x, F_y)``, N.
 
     Pure slip: ``D = mu F_z`` and ``B C D`` equal to the slip stiffness (``c_kappa F_z``
@@ -278,38 +345,40 @@ def magic_formula(
         E_x: longitudinal curvature factor, < 1.
         C_y: lateral shape factor, in (1, 2).
         E_y: lateral curvature factor, < 1.
+        peak_args: :func:`mf_peak_args` of the shape factors, if already known.
 
     Returns:
         ``(F_x, F_y)`` in the wheel's ground frame, N.
 
     """
+    mu = np.asarray(mu, dtype=float)
     D = mu * fz
-    if D <= 0.0:
-        return 0.0, 0.0
-    B_x = c_kappa / (C_x * mu)
-    B_y = c_alpha / (C_y * mu)
-    k_m = mf_peak_argument(C_x, E_x) / B_x
-    a_m = mf_peak_argument(C_y, E_y) / B_y
+    live = D > 0.0
+    mu_s = _safe(mu, live)
+    B_x = c_kappa / (C_x * mu_s)
+    B_y = c_alpha / (C_y * mu_s)
+    k_m, a_m = mf_peak_slips(mu_s, c_kappa, c_alpha, C_x, E_x, C_y, E_y, peak_args)
     n_x, n_y = kappa / k_m, alpha / a_m
-    rho = math.hypot(n_x, n_y)
-    if rho == 0.0:
-        return 0.0, 0.0
-    f_x = mf_pure(rho * k_m, B_x, C_x, D, E_x) * n_x / rho
-    f_y = -mf_pure(rho * a_m, B_y, C_y, D, E_y) * n_y / rho
-    return f_x, f_y
+    rho = np.hypot(n_x, n_y)
+    ok = live & (rho != 0.0)
+    rho_s = _safe(rho, ok)
+    f_x = mf_pure(rho_s * k_m, B_x, C_x, D, E_x) * n_x / rho_s
+    f_y = -mf_pure(rho_s * a_m, B_y, C_y, D, E_y) * n_y / rho_s
+    return np.where(ok, f_x, 0.0)[()], np.where(ok, f_y, 0.0)[()]
 
 
 def mf_utilisation(
-    kappa: float,
-    alpha: float,
-    mu: float,
-    c_kappa: float,
-    c_alpha: float,
-    C_x: float = 1.65,
-    E_x: float = 0.5,
-    C_y: float = 1.3,
-    E_y: float = -0.35,
-) -> float:
+    kappa: Array,
+    alpha: Array,
+    mu: Array,
+    c_kappa: Array,
+    c_alpha: Array,
+    C_x: Array = 1.65,
+    E_x: Array = 0.5,
+    C_y: Array = 1.3,
+    E_y: Array = -0.35,
+    peak_args: tuple[np.ndarray, np.ndarray] | None = None,
+) -> np.ndarray:
     """Normalised combined slip ``rho`` of :func:`magic_formula`: 1 at the peak.
 
     Args:
@@ -322,19 +391,37 @@ def mf_utilisation(
         E_x: longitudinal curvature factor.
         C_y: lateral shape factor.
         E_y: lateral curvature factor.
+        peak_args: :func:`mf_peak_args` of the shape factors, if already known.
 
     Returns:
         ``hypot(kappa / kappa_m, alpha / alpha_m) >= 0`` (``inf`` on a frictionless floor with
         any slip).
 
     """
-    if kappa == 0.0 and alpha == 0.0:
-        return 0.0
-    if mu <= 0.0:
-        return math.inf
-    k_m = mf_peak_argument(C_x, E_x) * C_x * mu / c_kappa
-    a_m = mf_peak_argument(C_y, E_y) * C_y * mu / c_alpha
-    return math.hypot(kappa / k_m, alpha / a_m)
+    mu = np.asarray(mu, dtype=float)
+    ok = mu > 0.0
+    k_m, a_m = mf_peak_slips(_safe(mu, ok), c_kappa, c_alpha, C_x, E_x, C_y, E_y, peak_args)
+    rho = np.hypot(np.asarray(kappa, dtype=float) / k_m, np.asarray(alpha, dtype=float) / a_m)
+    return np.where(rho == 0.0, 0.0, np.where(ok, rho, math.inf))[()]
+
+
+def mf_hold(kappa: Array, alpha: Array, rho: Array) -> tuple[np.ndarray, np.ndarray]:
+    """The slip ``(kappa', alpha')`` in the direction of ``(kappa, alpha)`` where the MF peaks.
+
+    :func:`mf_utilisation` is proportional to the length of ``(kappa / kappa_m, alpha /
+    alpha_m)``: dividing ``kappa`` and ``alpha`` (the angle, not its tangent) by ``rho``
+    gives a utilisation of exactly 1 (rounding aside).
+
+    Args:
+        kappa: slip ratio.
+        alpha: slip angle, rad.
+        rho: their :func:`mf_utilisation` (> 0).
+
+    Returns:
+        ``(kappa / rho, alpha / rho)``.
+
+    """
+    return np.asarray(kappa, dtype=float) / rho, np.asarray(alpha, dtype=float) / rho
 
 
 def mf_pure_inverse(force: float, B: float, C: float, D: float, E: float) -> float:

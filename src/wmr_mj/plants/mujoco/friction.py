@@ -1,0 +1,80 @@
+"""Friction below each wheel of a batch: resampled only when a hub passes the nearest patch edge.
+
+Sampling :meth:`Terrain.mu_at <wmr_mj.plants.terrain.Terrain.mu_at>` below every hub before
+every physics step would cost a patch scan per wheel and step. Instead each wheel remembers
+where it was last sampled and how far that point was from the nearest patch boundary: while
+the hub stays closer than that to the sample point, no patch can have been entered or left,
+so ``mu`` is the one sampled (exactly ``mu_at`` below the hub, not an approximation).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from ..terrain import Terrain, TerrainIndex
+
+
+class FrictionSampler:
+    """Friction under both wheels of B members, each member on its own terrain.
+
+    Attributes:
+        mu: friction below each wheel at its last sample, (B, 2).
+        uniform: members whose terrain has no patches (B,) bool: their ``mu`` never changes.
+    """
+
+    def __init__(self, terrains: Sequence[Terrain]) -> None:
+        self._index = [TerrainIndex(t) for t in terrains]
+        n = len(terrains)
+        self.mu = np.full((n, 2), np.nan)
+        self.uniform = np.array([not t.patches for t in terrains])
+        # Per wheel: the last sample point (m) and its squared clearance (m^2); 0 forces a
+        # sample at the first call.
+        self._sx = np.zeros((n, 2))
+        self._sy = np.zeros((n, 2))
+        self._c2 = np.zeros((n, 2))
+
+    def sample(self, hx: np.ndarray, hy: np.ndarray, members: np.ndarray) -> np.ndarray:
+        """Update ``mu`` of the ``members`` (indices) for hubs at ``(hx, hy)`` (B, 2) m.
+
+        Returns:
+            (B, 2) bool: where ``mu`` changed (the caller writes it into the model).
+        """
+        need = np.zeros(self.mu.shape, dtype=bool)
+        sub = (hx[members] - self._sx[members]) ** 2 + (hy[members] - self._sy[members]) ** 2
+        need[members] = sub >= self._c2[members]
+        changed = np.zeros_like(need)
+        for i, j in zip(*np.nonzero(need), strict=True):
+            px, py = float(hx[i, j]), float(hy[i, j])
+            mu, clear = self._index[i].mu_and_clearance(px, py)
+            self._sx[i, j], self._sy[i, j], self._c2[i, j] = px, py, clear * clear
+            changed[i, j] = mu != self.mu[i, j]
+            self.mu[i, j] = mu
+        return changed
+
+    def forget(self, members: np.ndarray) -> None:
+        """Make the next :meth:`sample` of the ``members`` (indices) sample unconditionally."""
+        self._c2[members] = 0.0
+        self.mu[members] = np.nan
+
+    def stayed(self, hx: np.ndarray, hy: np.ndarray, member: int) -> bool:
+        """Whether all of a member's hub points ``(hx, hy)`` (n, 2) lay within the clearance.
+
+        The points come from MuJoCo's own hub positions, which may differ from the plant's
+        in the last bit: a relative margin of 1e-9 keeps the answer on the safe side.
+        """
+        d2 = (hx - self._sx[member]) ** 2 + (hy - self._sy[member]) ** 2
+        return bool((d2 < self._c2[member] * (1.0 - 1e-9)).all())
+
+    def headroom(self, hx: np.ndarray, hy: np.ndarray) -> np.ndarray:
+        """Distance each hub can still move before a resample, (B, 2) m (negative: past it)."""
+        return np.sqrt(self._c2) - np.hypot(hx - self._sx, hy - self._sy)
+
+    def mu_below(self, hx: np.ndarray, hy: np.ndarray) -> np.ndarray:
+        """Friction at the floor points ``(hx, hy)`` (B, 2), without moving the sample points."""
+        out = self.mu.copy()
+        far = (hx - self._sx) ** 2 + (hy - self._sy) ** 2 >= self._c2
+        for i, j in zip(*np.nonzero(far), strict=True):
+            out[i, j] = self._index[i].mu_at(float(hx[i, j]), float(hy[i, j]))
+        return out

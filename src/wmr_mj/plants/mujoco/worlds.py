@@ -1,0 +1,192 @@
+"""The MuJoCo side of a batch: one ``MjModel`` and ``MjData`` per member, read into arrays.
+
+Ids and addresses are resolved once, from the first member (every member has the same
+structure); each member's ``qpos``, ``qvel``, ``sensordata`` and sensor ``history`` are copied
+into rows of (B, n) arrays on demand, and written back only through the named methods.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from ...errors import require
+from ...types import Pose, RobotParams
+from ..terrain import Terrain
+from .model import HISTORY, build_model
+from .params import MAX_PHYSICS_DT, MujocoParams
+
+_STATE = mujoco.mjtState.mjSTATE_INTEGRATION
+"""What a rollback restores: everything the next step depends on."""
+
+
+@dataclass(frozen=True)
+class Member:
+    """One robot of a batch: what it is built from.
+
+    Attributes:
+        robot: the physical robot (the scenario's ``plant_robot``).
+        terrain: its friction field.
+        params: its ``[plant.mujoco]`` settings.
+        initial: its initial pose.
+    """
+
+    robot: RobotParams
+    terrain: Terrain
+    params: MujocoParams
+    initial: Pose
+
+
+def check_member(member: Member, physics_dt: float) -> None:
+    """Raise ParamError for a step the member's contacts cannot resolve or a bad pose."""
+    p, initial = member.params, member.initial
+    require(
+        math.isfinite(physics_dt) and 0 < physics_dt <= MAX_PHYSICS_DT,
+        "physics_dt",
+        f"a step in (0, {MAX_PHYSICS_DT}] s",
+        physics_dt,
+    )
+    for key in ("contact_timeconst", "friction_timeconst"):
+        value = getattr(p, key)
+        require(
+            value >= 2 * physics_dt, key, f"at least two physics steps ({2 * physics_dt} s)", value
+        )
+    for key in ("x", "y", "theta"):
+        value = getattr(initial, key)
+        require(math.isfinite(value), key, "a finite initial pose", value)
+
+
+class Worlds:
+    """B compiled robots and their data.
+
+    Attributes:
+        models, datas: each member's model and data.
+        body_ids, qpos_adr, dof_adr: ids and ``qpos`` / ``qvel`` addresses by name.
+        Q, V, S, H: the members' ``qpos``, ``qvel``, ``sensordata`` and ``history`` rows, as
+            last copied by :meth:`gather` / :meth:`gather_history`.
+        root_q, root_v, wheel_q, wheel_v, touch, force: column indices into them.
+    """
+
+    def __init__(self, members: Sequence[Member], physics_dt: float) -> None:
+        for member in members:
+            check_member(member, physics_dt)
+        self.models = [build_model(m.robot, m.terrain, m.params, physics_dt) for m in members]
+        self.datas = [mujoco.MjData(m) for m in self.models]
+        m0 = self.models[0]
+        self.body_ids = {name: m0.body(name).id for name in ("chassis", "wheel_L", "wheel_R")}
+        root = m0.joint("root").id
+        self.qpos_adr = {"root": int(m0.jnt_qposadr[root])}
+        self.dof_adr = {"root": int(m0.jnt_dofadr[root])}
+        for side in ("wheel_L", "wheel_R"):
+            self.qpos_adr[side] = int(m0.jnt_qposadr[m0.joint(side).id])
+            self.dof_adr[side] = int(m0.jnt_dofadr[m0.joint(side).id])
+        self.root_q = slice(self.qpos_adr["root"], self.qpos_adr["root"] + 7)
+        self.root_v = slice(self.dof_adr["root"], self.dof_adr["root"] + 6)
+        self.wheel_q = [self.qpos_adr["wheel_L"], self.qpos_adr["wheel_R"]]
+        self.wheel_v = [self.dof_adr["wheel_L"], self.dof_adr["wheel_R"]]
+        self._acts = [m0.actuator("motor_L").id, m0.actuator("motor_R").id]
+        self._pairs = [m0.pair("wheel_L_floor").id, m0.pair("wheel_R_floor").id]
+        self._wheel_bodies = [self.body_ids["wheel_L"], self.body_ids["wheel_R"]]
+
+        def adr(name: str) -> int:
+            return int(m0.sensor_adr[m0.sensor(name).id])
+
+        def hist(name: str) -> int:
+            return int(m0.sensor_historyadr[m0.sensor(name).id])
+
+        self.touch = [adr("touch_L"), adr("touch_R")]
+        names = [m0.sensor(i).name for i in range(m0.nsensor)]
+        self.force = (
+            [adr("contact_force_L"), adr("contact_force_R")] if "contact_force_L" in names else []
+        )
+        # History layout of a sensor of dimension d: 2 header values (the second the ring's
+        # newest index), nsample times, then nsample * d values (tests/test_model.py checks
+        # it against single steps). All sensors here share one ring position.
+        self._h_cursor = hist("touch_L") + 1
+        self._h_touch = np.array([hist(f"touch_{s}") + 2 + HISTORY for s in "LR"])
+        self._h_hub = np.array([hist(f"hub_{s}") + 2 + HISTORY for s in "LR"])
+
+        n, d0 = len(members), self.datas[0]
+        self.Q = np.zeros((n, d0.qpos.size))
+        self.V = np.zeros((n, d0.qvel.size))
+        self.S = np.zeros((n, d0.sensordata.size))
+        self.H = np.zeros((n, d0.history.size))
+        self._views = [(d.qpos, d.qvel, d.sensordata) for d in self.datas]
+        self._saved = [np.empty(mujoco.mj_stateSize(m, _STATE)) for m in self.models]
+
+    def spin_mass(self, i: int, r: float) -> float:
+        """Member ``i``'s wheel spin inertia (armature included) at its rim ``r`` (m), kg."""
+        m = self.models[i]
+        inertia = float(m.body_inertia[self.body_ids["wheel_L"], 1])
+        return (inertia + float(m.dof_armature[self.wheel_v[0]])) / r**2
+
+    def gather(self, members: np.ndarray) -> None:
+        """Copy the ``members``' (B,) bool ``qpos``, ``qvel`` and ``sensordata`` into Q, V, S."""
+        Q, V, S = self.Q, self.V, self.S
+        views = self._views
+        for i in np.flatnonzero(members).tolist():
+            q, v, s = views[i]
+            Q[i] = q
+            V[i] = v
+            S[i] = s
+
+    def gather_history(self, members: np.ndarray) -> None:
+        """Copy the ``members``' sensor histories into H."""
+        for i in np.flatnonzero(members).tolist():
+            self.H[i] = self.datas[i].history
+
+    def last_steps(self, k: int) -> np.ndarray:
+        """Ring positions of the last ``k`` steps in H, oldest first, (B, k)."""
+        newest = self.H[:, self._h_cursor].astype(np.int64)
+        return (newest[:, None] + np.arange(1 - k, 1)) % HISTORY
+
+    def touch_history(self, order: np.ndarray) -> np.ndarray:
+        """Both wheels' normal loads at the ring positions ``order`` (B, k): (B, 2, k) N."""
+        cols = self._h_touch[None, :, None] + order[:, None, :]
+        return np.take_along_axis(self.H[:, None, :], cols, axis=2)
+
+    def hub_history(self, i: int, order: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Member ``i``'s hub positions ``(x, y)`` at ring positions ``order`` (k,): (k, 2) m."""
+        cols = self._h_hub[None, :] + 3 * order[:, None]
+        return self.H[i, cols], self.H[i, cols + 1]
+
+    def set_torques(self, i: int, tau: np.ndarray) -> None:
+        """Write member ``i``'s motor commands ``(tau_L, tau_R)``, N m."""
+        self.datas[i].ctrl[self._acts] = tau
+
+    def torques(self) -> np.ndarray:
+        """Every member's motor commands, (B, 2) N m."""
+        return np.array([d.ctrl[self._acts] for d in self.datas])
+
+    def set_mu(self, i: int, side: int, mu: float) -> None:
+        """Write ``mu`` into member ``i``'s wheel-floor pair ``side`` (0 left, 1 right)."""
+        pf = self.models[i].pair_friction
+        pf[self._pairs[side], 0] = mu
+        pf[self._pairs[side], 1] = mu
+
+    def set_wrench(self, i: int, wrench: np.ndarray) -> None:
+        """Apply world wrenches (2, 6) to member ``i``'s wheel bodies for the next step."""
+        self.datas[i].xfrc_applied[self._wheel_bodies] = wrench
+
+    def save(self, i: int) -> None:
+        """Keep member ``i``'s integration state for :meth:`restore`."""
+        mujoco.mj_getState(self.models[i], self.datas[i], self._saved[i], _STATE)
+
+    def restore(self, i: int) -> None:
+        """Put member ``i`` back to its state at the last :meth:`save`."""
+        mujoco.mj_setState(self.models[i], self.datas[i], self._saved[i], _STATE)
+
+    def warning(self, i: int) -> str | None:
+        """Member ``i``'s first MuJoCo warning, or None."""
+        warnings = self.datas[i].warning
+        if not warnings.number.any():  # 1 us; iterating the 7 stats costs 60 us
+            return None
+        for w, stat in enumerate(warnings):
+            if stat.number:
+                name = mujoco.mjtWarning(w).name
+                return f"MuJoCo warning {name} ({stat.number} times, last info {stat.lastinfo})"
+        return None
