@@ -1,121 +1,259 @@
-"""Cost of the MuJoCo plant: bare ``mj_step`` against the plant's own work per control period.
+"""Cost of the batched MuJoCo plant against bare ``mj_step``, in this process.
 
-Run: ``python benchmarks/bench_plant.py [--seconds S] [--repeats N]``
+Run: ``python benchmarks/bench_plant.py [--seconds S] [--repeats N] [--quick]``
 
-Everything is measured in this process on the same compiled model, the robot driving a
-circle on the floor (both wheels in contact): 1 kHz physics, 500 Hz control. Reported:
+Everything is measured on the plant's own compiled models, the robots driving gentle circles
+(both wheels in contact), 1 kHz physics, 500 Hz control. Reported, as microseconds per
+robot-step (one member, one physics step) and as a ratio to bare stepping of the same models:
 
-* bare ``mj_step`` in microseconds per step, batched (``mj_step(m, d, n)``, the floor) and
-  called once per step from Python;
-* the plant per control period (``apply`` + ``advance`` + ``measure`` + ``truth``), and
-  ``advance`` alone, as microseconds and as a ratio to bare batched stepping for the same
-  number of physics steps, on uniform ground and on a terrain with patches (where the plant
-  samples the friction field and writes each wheel's mu before every step).
+* **batch sizes** 1 / 8 / 64 under Coulomb contact and Fiala tyres: bare stepping is
+  ``mj_step(m_i, d_i, 2)`` for each member a period; the plant is ``apply`` + ``advance`` +
+  ``measure`` + ``truth`` + ``problems`` (what the closed loop calls each period);
+* **friction patches** 0 / 100 / 10,000 (circles and rects scattered over 100 m x 100 m,
+  strips apart): plant construction time and the per-step cost of a single robot;
+* **one world or threads**: 64 robots in one ``MjModel`` (no collisions between them) against
+  64 models, and two threads each stepping half of 64 models against one thread.
 
 Each timing is the best of ``--repeats`` runs, the configurations taking turns run by run, so
-that load from other processes on a shared machine hits them alike and the minimum is the
-least disturbed.
+that load from other processes on a shared machine hits them alike.
 """
 
 from __future__ import annotations
 
 import argparse
+import threading
 import time
 from collections.abc import Callable
 
 import mujoco
+import numpy as np
 
-from wmr_mj.plants.mujoco import MujocoParams, MujocoPlant
+from wmr_mj.plants.mujoco import BatchMujocoPlant, Member, MujocoParams
 from wmr_mj.plants.terrain import Patch, Terrain
 from wmr_mj.types import Pose, RobotParams
 
 PHYSICS_DT = 1e-3
 CONTROL_DT = 2e-3
-TAU = (0.4, 0.6)  # N m: a gentle left-hand circle
-PATCHES = Terrain(
-    1.0,
-    (
-        Patch("rect", 0.4, label="wet", x=(-3.0, 3.0), y=(0.5, 2.0)),
-        Patch("circle", 0.1, label="ice", center=(1.0, 1.0), radius=0.6),
-        Patch("strip", 0.6, label="damp", x=(-0.5, 0.0)),
-    ),
-)
+SUB = 2
 
 
-def bare(plant: MujocoPlant, steps: int, batched: bool) -> Callable[[], float]:
-    """Time ``steps`` raw physics steps from the plant's initial state, same torques."""
-    model = plant.model
-    data = mujoco.MjData(model)
-    step = mujoco.mj_step
-
-    def run() -> float:
-        # The same trajectory the plant runs take: from the settled robot at rest.
-        mujoco.mj_copyData(data, model, plant.data)
-        data.ctrl[:] = TAU
-        start = time.perf_counter()
-        if batched:
-            step(model, data, steps)
-        else:
-            for _ in range(steps):
-                step(model, data)
-        return time.perf_counter() - start
-
-    return run
+def members(n: int, tire: str, terrain: Terrain | None = None) -> list[Member]:
+    """``n`` robots on dry ground, spread out (each its own model)."""
+    params = MujocoParams(tire=tire)
+    terrain = terrain or Terrain(0.9)
+    return [Member(RobotParams(), terrain, params, Pose(0.0, 0.0, 0.1 * i)) for i in range(n)]
 
 
-def plant_loop(terrain: Terrain, periods: int, full: bool) -> Callable[[], float]:
-    """Time ``periods`` control periods of a fresh plant (sensing included if ``full``)."""
+def tau(n: int) -> tuple[np.ndarray, np.ndarray]:
+    return np.full(n, 0.4), np.linspace(0.5, 0.7, n)
+
+
+def bare(plant: BatchMujocoPlant, periods: int) -> Callable[[], float]:
+    """Bare ``mj_step(m, d, 2)`` a period for each member, from the plant's settled state."""
+    datas = [mujoco.MjData(m) for m in plant.models]
+    pairs = list(zip(plant.models, datas, plant.datas, strict=True))
+    tau_L, tau_R = tau(plant.size)
 
     def run() -> float:
-        plant = MujocoPlant(RobotParams(), terrain, MujocoParams(), PHYSICS_DT, Pose())
+        for i, (m, d, src) in enumerate(pairs):
+            mujoco.mj_copyData(d, m, src)
+            d.ctrl[:] = (tau_L[i], tau_R[i])
+        step = mujoco.mj_step
         start = time.perf_counter()
         for _ in range(periods):
-            if full:
-                plant.measure()
-            plant.apply(*TAU)
-            plant.advance(CONTROL_DT)
-            if full:
-                plant.truth()
+            for m, d, _src in pairs:
+                step(m, d, SUB)
         return time.perf_counter() - start
 
     return run
+
+
+def loop(make: Callable[[], BatchMujocoPlant], periods: int) -> Callable[[], float]:
+    """What the closed loop asks of the plant each period, on a fresh plant."""
+
+    def run() -> float:
+        plant = make()
+        tau_L, tau_R = tau(plant.size)
+        active = np.ones(plant.size, dtype=bool)
+        start = time.perf_counter()
+        for _ in range(periods):
+            plant.measure()
+            plant.truth()
+            plant.apply(tau_L, tau_R)
+            plant.advance(CONTROL_DT, active)
+            plant.problems()
+        return time.perf_counter() - start
+
+    return run
+
+
+def scattered(n: int, seed: int = 0) -> Terrain:
+    """``n`` patches: circles and rects over 100 m x 100 m around the origin, a few strips."""
+    rng = np.random.default_rng(seed)
+    patches = []
+    for i in range(n):
+        x, y = (float(v) for v in rng.uniform(-50.0, 50.0, 2))
+        mu = float(rng.uniform(0.3, 0.9))
+        if i % 50 == 49:
+            patches.append(Patch("strip", mu, x=(x, x + 0.3)))
+        elif i % 2:
+            patches.append(Patch("circle", mu, center=(x, y), radius=0.3))
+        else:
+            patches.append(Patch("rect", mu, x=(x, x + 0.5), y=(y, y + 0.4)))
+    return Terrain(0.9, tuple(patches))
+
+
+def best(runs: dict[str, Callable[[], float]], repeats: int) -> dict[str, float]:
+    times = dict.fromkeys(runs, float("inf"))
+    for _ in range(repeats):
+        for name, run in runs.items():
+            times[name] = min(times[name], run())
+    return times
+
+
+def batch_sizes(periods: int, repeats: int, sizes: list[int]) -> None:
+    print("Batched plant, per robot-step (ratio to bare mj_step(m_i, d_i, 2) of the same models):")
+    for tire in ("coulomb", "fiala"):
+        runs: dict[str, Callable[[], float]] = {}
+        for n in sizes:
+            plant = BatchMujocoPlant(members(n, tire), PHYSICS_DT)
+            runs[f"bare {n}"] = bare(plant, periods)
+            runs[f"plant {n}"] = loop(
+                lambda n=n, tire=tire: BatchMujocoPlant(members(n, tire), PHYSICS_DT), periods
+            )
+        times = best(runs, repeats)
+        for n in sizes:
+            steps = periods * SUB * n
+            b, p = times[f"bare {n}"], times[f"plant {n}"]
+            print(
+                f"  {tire:8s} B = {n:3d}: bare {b / steps * 1e6:6.2f} us, "
+                f"plant {p / steps * 1e6:6.2f} us, x{p / b:5.2f}"
+            )
+
+
+def patch_counts(periods: int, repeats: int) -> None:
+    print("Friction patches, one robot (Coulomb), per physics step and plant construction:")
+    runs: dict[str, Callable[[], float]] = {}
+    setup: dict[int, float] = {}
+    for n in (0, 100, 10_000):
+        terrain = scattered(n)
+        start = time.perf_counter()
+        plant = BatchMujocoPlant(members(1, "coulomb", terrain), PHYSICS_DT)
+        setup[n] = time.perf_counter() - start
+        runs[f"bare {n}"] = bare(plant, periods)
+        runs[f"plant {n}"] = loop(
+            lambda t=terrain: BatchMujocoPlant(members(1, "coulomb", t), PHYSICS_DT), periods
+        )
+    times = best(runs, repeats)
+    steps = periods * SUB
+    base = times["plant 0"]
+    for n in (0, 100, 10_000):
+        b, p = times[f"bare {n}"], times[f"plant {n}"]
+        print(
+            f"  {n:6d} patches: setup {setup[n]:6.3f} s, bare {b / steps * 1e6:6.2f} us, "
+            f"plant {p / steps * 1e6:6.2f} us (x{p / b:4.2f} bare, x{p / base:4.2f} no patches)"
+        )
+
+
+def one_world(n: int) -> mujoco.MjModel:
+    """``n`` copies of the robot in one model, each on its own floor pairs, not touching."""
+    world = mujoco.MjSpec()
+    world.option.timestep = PHYSICS_DT
+    floor = world.worldbody.add_geom()
+    floor.name, floor.type, floor.size = "floor", mujoco.mjtGeom.mjGEOM_PLANE, [0, 0, 0.05]
+    floor.contype, floor.conaffinity = 0, 1
+    plant = BatchMujocoPlant(members(1, "coulomb"), PHYSICS_DT)
+    robot_xml = plant.models[0]
+    for i in range(n):
+        spec = mujoco.MjSpec.from_string(_xml(robot_xml))
+        frame = world.worldbody.add_frame()
+        frame.pos = [3.0 * i, 0.0, 0.0]
+        frame.attach_body(spec.body("chassis"), f"r{i}_", "")
+    return world.compile()
+
+
+def _xml(model: mujoco.MjModel) -> str:
+    import tempfile
+    from pathlib import Path
+
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "robot.xml"
+        mujoco.mj_saveLastXML(str(path), model)
+        return path.read_text()
+
+
+def world_and_threads(periods: int, repeats: int) -> None:
+    print("64 robots: separate models against one world and against two threads:")
+    plant = BatchMujocoPlant(members(64, "coulomb"), PHYSICS_DT)
+    pairs = list(zip(plant.models, [mujoco.MjData(m) for m in plant.models], strict=True))
+    for (m, d), src in zip(pairs, plant.datas, strict=True):
+        mujoco.mj_copyData(d, m, src)
+        d.ctrl[:] = (0.4, 0.6)
+    step = mujoco.mj_step
+
+    def serial() -> float:
+        start = time.perf_counter()
+        for _ in range(periods):
+            for m, d in pairs:
+                step(m, d, SUB)
+        return time.perf_counter() - start
+
+    def threads() -> float:
+        halves = [pairs[:32], pairs[32:]]
+
+        def work(part: list[tuple[mujoco.MjModel, mujoco.MjData]]) -> None:
+            for _ in range(periods):
+                for m, d in part:
+                    step(m, d, SUB)
+
+        workers = [threading.Thread(target=work, args=(h,)) for h in halves]
+        start = time.perf_counter()
+        for w in workers:
+            w.start()
+        for w in workers:
+            w.join()
+        return time.perf_counter() - start
+
+    runs = {"separate": serial, "threads": threads}
+    try:
+        world = one_world(64)
+        wdata = mujoco.MjData(world)
+        mujoco.mj_step(world, wdata, 200)
+        wdata.ctrl[:] = 0.5
+
+        def shared() -> float:
+            start = time.perf_counter()
+            for _ in range(periods):
+                step(world, wdata, SUB)
+            return time.perf_counter() - start
+
+        runs["one world"] = shared
+    except Exception as error:
+        print(f"  one world: could not be built ({error})")
+    times = best(runs, repeats)
+    steps = periods * SUB * 64
+    for name, t in times.items():
+        print(f"  {name:9s}: {t / steps * 1e6:6.2f} us/robot-step, x{t / times['separate']:4.2f}")
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seconds", type=float, default=1.0, help="simulated time per run, s")
-    parser.add_argument("--repeats", type=int, default=15, help="runs per timing (best kept)")
+    parser.add_argument("--seconds", type=float, default=0.5, help="simulated time per run, s")
+    parser.add_argument("--repeats", type=int, default=7, help="runs per timing (best kept)")
+    parser.add_argument("--quick", action="store_true", help="1 repeat, 0.1 s, B = 1 and 8")
+    parser.add_argument("--only", choices=["batch", "patches", "world"], help="one section")
     args = parser.parse_args()
+    if args.quick:
+        args.seconds, args.repeats = 0.1, 1
     periods = round(args.seconds / CONTROL_DT)
-    steps = periods * round(CONTROL_DT / PHYSICS_DT)
-
-    reference = MujocoPlant(RobotParams(), Terrain(1.0))
-    runs: dict[str, Callable[[], float]] = {
-        "batched": bare(reference, steps, batched=True),
-        "loop": bare(reference, steps, batched=False),
-    }
-    cases = []
-    for label, terrain in (("uniform mu", Terrain(1.0)), ("3 patches", PATCHES)):
-        for what, full in (("advance only", False), ("apply+advance+measure+truth", True)):
-            cases.append(f"{label:10s} {what:28s}")
-            runs[cases[-1]] = plant_loop(terrain, periods, full)
-    times = dict.fromkeys(runs, float("inf"))
-    for _ in range(args.repeats):
-        for name, run in runs.items():
-            times[name] = min(times[name], run())
-
-    us = 1e6 / steps
-    print(f"{steps} physics steps ({args.seconds:g} s simulated) per run, best of {args.repeats}")
-    print(f"bare mj_step, batched (mj_step(m, d, n)): {times['batched'] * us:6.2f} us/step")
-    print(f"bare mj_step, one Python call per step:   {times['loop'] * us:6.2f} us/step")
-    print()
-    print("plant, per control period of 2 physics steps (ratio to bare batched stepping):")
-    for name in cases:
-        t = times[name]
-        print(
-            f"  {name} {t / periods * 1e6:7.2f} us/period, {t * us:6.2f} us/step, "
-            f"x{t / times['batched']:4.2f}"
-        )
+    sizes = [1, 8] if args.quick else [1, 8, 64]
+    print(f"{periods} control periods ({periods * SUB} steps) a run, best of {args.repeats}")
+    if args.only in (None, "batch"):
+        batch_sizes(periods, args.repeats, sizes)
+    if args.only in (None, "patches"):
+        patch_counts(periods, args.repeats)
+    if args.only in (None, "world"):
+        world_and_threads(periods, args.repeats)
 
 
 if __name__ == "__main__":

@@ -240,13 +240,16 @@ def test_truth_slip_guard_and_clip() -> None:
     assert plant.truth().slip_L == 0.0  # at rest: 0 / (guard 0.01 m/s)
     # Chassis sliding forward at 0.5 m/s over locked wheels: (0 - 0.5) / 0.01, clipped.
     plant.data.qvel[plant.dof_adr["root"]] = 0.5
+    plant.refresh()
     assert plant.truth().slip_L == -1.0
     # Wheel surface 1 m/s, hub 0.5 m/s: 0.5.
     plant.data.qvel[plant.dof_adr["wheel_L"]] = 1.0 / PAPER.r
+    plant.refresh()
     assert plant.truth().slip_L == pytest.approx(0.5)
     # Wheel surface 5 mm/s, hub at rest: 0.005 / 0.01 (guarded denominator).
     plant.data.qvel[plant.dof_adr["root"]] = 0.0
     plant.data.qvel[plant.dof_adr["wheel_L"]] = 0.005 / PAPER.r
+    plant.refresh()
     assert plant.truth().slip_L == pytest.approx(0.5)
 
 
@@ -293,6 +296,7 @@ def test_problem_reports_bad_commands_state_and_warnings() -> None:
 
     plant = MujocoPlant(PAPER, Terrain())
     plant.data.qvel[0] = math.inf
+    plant.refresh()
     assert "non-finite" in (plant.problem() or "")
 
     plant = MujocoPlant(PAPER, Terrain())

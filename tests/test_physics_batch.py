@@ -170,7 +170,7 @@ def test_whole_periods_on_patchy_ground_are_exactly_single_steps_with_mu_below_t
                 model.pair_friction[pair, :2] = m.terrain.mu_at(x + sign * ex, y + sign * ey)
             mujoco.mj_step(model, ref)
         # model.pair_friction is shared: put back what the plant wrote for its next step.
-        plant.worlds.gather(one)
+        plant.worlds.gather([0])
         for side in (0, 1):
             plant.worlds.set_mu(0, side, float(plant.friction.mu[0, side]))
         assert np.array_equal(ref.qpos, data.qpos) and np.array_equal(ref.qvel, data.qvel), k

@@ -25,7 +25,7 @@ from .friction import FrictionSampler
 from .model import HISTORY
 from .motor import saturate, torque_speed_limit
 from .params import SLIP_GUARD
-from .state import BodyState, body_state, hub_points
+from .state import BodyState, body_state
 from .worlds import Member, Worlds
 
 
@@ -77,6 +77,9 @@ class BatchMujocoPlant:
             mass = np.array([mem.robot.m for mem in members])
             self.contact = TireContact(self.tire, [mem.params for mem in members], spin, mass)
         self.friction = FrictionSampler([m.terrain for m in members])
+        self._patchy = not bool(self.friction.uniform.all())
+        f = w.force
+        self._force_cols = [f[0], f[1], f[0] + 1, f[1] + 1] if f else []
 
         self._cmd = np.zeros((n, 2))
         self._bad: list[str | None] = [None] * n
@@ -89,6 +92,7 @@ class BatchMujocoPlant:
         self._fz = np.zeros((n, 2))
         # Periods taken whole, whole but rolled back, and step by step (coulomb; diagnostics).
         self.counts = {"whole": 0, "rolled_back": 0, "single": 0}
+        self._cache: tuple[int, BodyState] = (-1, body_state(w.Q[:0, :7], w.V[:0, :6], self._b[:0]))
         # A period is tried whole when a hub's headroom exceeds this many times its last
         # period's travel (plus 0.1 mm); 0 tries every period whole (tests force rollbacks).
         self.caution = 3.0
@@ -131,13 +135,13 @@ class BatchMujocoPlant:
         d.time = 0.0
         mujoco.mj_forward(m, d)
         self._theta[i] = initial.theta
-        w.gather(only)
+        w.gather([i])
         self._yaw[i] = self._body().yaw[i]
         self._resample(only)
         mujoco.mj_forward(m, d)
         # The clock restarts at 0: empty the sensor histories so the ring starts over too.
         d.history[:] = pristine
-        w.gather(only)
+        w.gather([i])
         self._normal[i] = w.S[i, w.touch]
         self._hit[i] = self._normal[i] > 0.0
         self._steps[i] = 0
@@ -145,136 +149,167 @@ class BatchMujocoPlant:
     # ---------------------------------------------------------------- state
 
     def _body(self) -> BodyState:
+        """The chassis state of the last gather (computed once per gather)."""
         w = self.worlds
-        return body_state(w.Q[:, w.root_q], w.V[:, w.root_v], self._b)
+        if self._cache[0] != w.version:
+            self._cache = (w.version, body_state(w.Q[:, w.root_q], w.V[:, w.root_v], self._b))
+        return self._cache[1]
 
     def _hubs_now(self) -> tuple[np.ndarray, np.ndarray]:
         """Floor points below the hubs from the last gathered ``qpos``, (B, 2) each, m."""
-        q = self.worlds.Q[:, self.worlds.root_q]
-        qw, qx, qy, qz = q[:, 3], q[:, 4], q[:, 5], q[:, 6]
-        ex = self._b * (2 * (qx * qy - qw * qz))
-        ey = self._b * (1 - 2 * (qx * qx + qz * qz))
-        return hub_points(q[:, 0], q[:, 1], ex, ey)
+        return self._body().hubs
 
     def _resample(self, members: np.ndarray) -> None:
         """Sample every wheel of ``members`` where its hub is now and write it into the model."""
-        self.worlds.gather(members)
+        ids = np.flatnonzero(members).tolist()
+        self.worlds.gather(ids)
         hx, hy = self._hubs_now()
-        idx = np.flatnonzero(members)
-        self.friction.forget(idx)
-        self.friction.sample(hx, hy, idx)
-        for i in idx.tolist():
+        self.friction.forget(ids)
+        self.friction.sample(hx, hy, ids)
+        for i in ids:
             for side in (0, 1):
                 self.worlds.set_mu(i, side, float(self.friction.mu[i, side]))
 
     # ---------------------------------------------------------------- stepping
 
     def _run(self, n: int, members: np.ndarray) -> None:
-        """Take ``n`` physics steps for ``members``; per-period means of loads and forces."""
+        """Take ``n`` physics steps for ``members`` (gathered); period means of loads, forces."""
         w = self.worlds
-        w.gather(members)
-        idx = np.flatnonzero(members)
+        ids = np.flatnonzero(members).tolist()
+        full = len(ids) == self.size
         sums = np.zeros((self.size, 2))
         hit = np.zeros((self.size, 2), dtype=bool)
         fsum = np.zeros((self.size, 2, 2))
-        self._fz[idx] = w.S[idx][:, w.touch]
-        start_x, start_y = self._hubs_now()
+        patchy = self._patchy and bool((members & ~self.friction.uniform).any())
+        if patchy:
+            start_x, start_y = self._hubs_now()
         done = 0
         while done < n:
             k = min(HISTORY, n - done)
+            if done:
+                w.gather(ids)
             if self.contact is None:
-                self._chunk_coulomb(k, members, sums, hit)
+                self._chunk_coulomb(k, members, ids, sums, hit, patchy)
             else:
-                self._chunk_tire(k, members, sums, hit, fsum)
+                self._chunk_tire(k, members, ids, sums, hit, fsum)
             done += k
-        w.gather(members)
-        self._normal[idx] = sums[idx] / n
-        self._hit[idx] = hit[idx]
-        self._forces[idx] = fsum[idx] / n
-        end_x, end_y = self._hubs_now()
-        moved = np.hypot(end_x - start_x, end_y - start_y).max(axis=1) / n
-        self._moved[idx] = moved[idx]
+        w.gather(ids)
+        if full:
+            self._normal, self._hit, self._forces = sums / n, hit, fsum / n
+        else:
+            self._normal[ids] = sums[ids] / n
+            self._hit[ids] = hit[ids]
+            self._forces[ids] = fsum[ids] / n
+        if patchy:
+            end_x, end_y = self._hubs_now()
+            moved = np.hypot(end_x - start_x, end_y - start_y).max(axis=1) / n
+            self._moved[ids] = moved[ids]
 
     def _chunk_coulomb(
-        self, k: int, members: np.ndarray, sums: np.ndarray, hit: np.ndarray
+        self,
+        k: int,
+        members: np.ndarray,
+        ids: list[int],
+        sums: np.ndarray,
+        hit: np.ndarray,
+        patchy: bool,
     ) -> None:
         fr, w = self.friction, self.worlds
-        w.gather(members)
-        hx, hy = self._hubs_now()
-        # Whole-period stepping where no hub can reach a patch edge: ground without patches,
-        # or headroom well beyond the last period's travel (checked afterwards from the hub
-        # histories, rolled back and redone step by step if a hub did get that far).
-        room = fr.headroom(hx, hy).min(axis=1) > self.caution * (k * self._moved + 1e-4)
-        fast = members & (fr.uniform | room)
+        fast, fast_ids, slow_ids = members, ids, []
+        if patchy:
+            # Whole periods where no hub can reach a patch edge: ground without patches, or
+            # headroom well beyond the last period's travel (checked afterwards from the hub
+            # histories, rolled back and redone step by step if a hub did get that far).
+            hx, hy = self._hubs_now()
+            room = fr.headroom(hx, hy).min(axis=1) > self.caution * (k * self._moved + 1e-4)
+            fast = members & (fr.uniform | room)
+            fast_ids = np.flatnonzero(fast).tolist()
+            slow_ids = np.flatnonzero(members & ~fast).tolist()
         step = mujoco.mj_step
-        for i in np.flatnonzero(fast).tolist():
-            if not fr.uniform[i]:
+        uniform = fr.uniform
+        for i in fast_ids:
+            if not uniform[i]:
                 w.save(i)
             step(self.models[i], self.datas[i], k)
-        w.gather_history(fast)
+        w.gather_history(fast_ids)
         order = w.last_steps(k)
-        slow = members & ~fast
-        for i in np.flatnonzero(fast & ~fr.uniform).tolist():
-            px, py = w.hub_history(i, order[i])
-            if not fr.stayed(px, py, i):
-                w.restore(i)
-                fast[i], slow[i] = False, True
-                self.counts["rolled_back"] += 1
-        self.counts["whole"] += int(fast.sum())
-        self.counts["single"] += int(slow.sum())
+        if patchy:
+            rolled = 0
+            for i in fast_ids:
+                if uniform[i]:
+                    continue
+                px, py = w.hub_history(i, order[i])
+                if not fr.stayed(px, py, i):
+                    w.restore(i)
+                    fast[i] = False
+                    slow_ids.append(i)
+                    rolled += 1
+            self.counts["rolled_back"] += rolled
+            self.counts["whole"] += len(fast_ids) - rolled
+            self.counts["single"] += len(slow_ids)
         touch = w.touch_history(order)
+        every = len(fast_ids) == self.size and not slow_ids
         for j in range(k):  # in time order, as the sums of single steps would add up
-            f = np.where(fast[:, None], touch[:, :, j], 0.0)
+            f = touch[:, :, j] if every else np.where(fast[:, None], touch[:, :, j], 0.0)
             sums += f
             hit |= f > 0.0
-        if slow.any():
-            self._one_by_one(k, slow, sums, hit)
+        if slow_ids:
+            slow = np.zeros(self.size, dtype=bool)
+            slow[slow_ids] = True
+            self._one_by_one(k, slow, sorted(slow_ids), sums, hit)
 
-    def _one_by_one(self, k: int, members: np.ndarray, sums: np.ndarray, hit: np.ndarray) -> None:
+    def _one_by_one(
+        self, k: int, members: np.ndarray, ids: list[int], sums: np.ndarray, hit: np.ndarray
+    ) -> None:
         """``k`` single physics steps, friction sampled and written before each."""
         w = self.worlds
-        idx = np.flatnonzero(members)
         step = mujoco.mj_step
+        w.gather(ids)  # after a rollback
+        on = members[:, None]
         for _ in range(k):
-            w.gather(members)
             hx, hy = self._hubs_now()
-            changed = self.friction.sample(hx, hy, idx)
-            for i in idx.tolist():
+            changed = self.friction.sample(hx, hy, ids)
+            for i in ids:
                 for side in np.flatnonzero(changed[i]).tolist():
                     w.set_mu(i, side, float(self.friction.mu[i, side]))
                 step(self.models[i], self.datas[i])
-            w.gather(members)
-            f = np.where(members[:, None], w.S[:, w.touch], 0.0)
+            w.gather(ids)
+            f = np.where(on, w.S[:, w.touch], 0.0)
             sums += f
             hit |= f > 0.0
 
     def _chunk_tire(
-        self, k: int, members: np.ndarray, sums: np.ndarray, hit: np.ndarray, fsum: np.ndarray
+        self,
+        k: int,
+        members: np.ndarray,
+        ids: list[int],
+        sums: np.ndarray,
+        hit: np.ndarray,
+        fsum: np.ndarray,
     ) -> None:
         """``k`` physics steps with the tyre model's forces, computed for the batch each step."""
         assert self.contact is not None
         w = self.worlds
-        idx = np.flatnonzero(members)
         step = mujoco.mj_step
         on = members[:, None]
+        fz = np.where(on, w.S[:, w.touch], self._fz)
         for _ in range(k):
-            w.gather(members)
             hx, hy = self._hubs_now()
-            self.friction.sample(hx, hy, idx)
+            self.friction.sample(hx, hy, ids)
             F_x, F_y, wrench = self.contact.step(
-                self._body(), w.V[:, w.wheel_v], self._r, self._fz, self.friction.mu,
+                self._body(), w.V[:, w.wheel_v], self._r, fz, self.friction.mu,
                 self.physics_dt, members,
             )  # fmt: skip
-            for i in idx.tolist():
+            for i in ids:
                 w.set_wrench(i, wrench[i])
                 step(self.models[i], self.datas[i])
-            w.gather(members)
-            fz = np.where(on, w.S[:, w.touch], 0.0)
-            self._fz = np.where(on, fz, self._fz)
+            w.gather(ids)
+            fz = np.where(on, w.S[:, w.touch], fz)
             sums += fz
             hit |= fz > 0.0
-            fsum[:, :, 0] += np.where(on, F_x, 0.0)
-            fsum[:, :, 1] += np.where(on, F_y, 0.0)
+            fsum[:, :, 0] += F_x
+            fsum[:, :, 1] += F_y
+        self._fz = fz
 
     # ---------------------------------------------------------------- BatchPlant protocol
 
@@ -295,11 +330,12 @@ class BatchMujocoPlant:
 
     def apply(self, tau_L: np.ndarray, tau_R: np.ndarray) -> None:
         """Command wheel torques, (B,) N m each; saturated, a non-finite one replaced by 0."""
-        cmd, bad = saturate(np.stack((tau_L, tau_R), axis=1).astype(float), self._limit)
-        for i in np.flatnonzero(bad.any(axis=1)).tolist():
-            if self._bad[i] is None:
-                name, tau = ("tau_L", tau_L[i]) if bad[i, 0] else ("tau_R", tau_R[i])
-                self._bad[i] = f"non-finite torque command {name}={tau}"
+        cmd, bad = saturate(np.array((tau_L, tau_R), dtype=float).T, self._limit)
+        if bad.any():
+            for i in np.flatnonzero(bad.any(axis=1)).tolist():
+                if self._bad[i] is None:
+                    name, tau = ("tau_L", tau_L[i]) if bad[i, 0] else ("tau_R", tau_R[i])
+                    self._bad[i] = f"non-finite torque command {name}={tau}"
         self._cmd = cmd
 
     def substeps(self, dt: float) -> int:
@@ -313,42 +349,46 @@ class BatchMujocoPlant:
     def advance(self, dt: float, active: np.ndarray) -> None:
         """Integrate ``dt`` s for the ``active`` (B,) members; the motor limit at the start."""
         n = self.substeps(dt)
-        members = np.asarray(active, dtype=bool).copy()
-        if not members.any():
+        members = np.array(active, dtype=bool)
+        ids = np.flatnonzero(members).tolist()
+        if not ids:
             return
         w = self.worlds
-        w.gather(members)
+        w.gather(ids)
         tau = torque_speed_limit(self._cmd, w.V[:, w.wheel_v], self._limit, self._psi0)
-        for i in np.flatnonzero(members).tolist():
+        for i in ids:
             w.set_torques(i, tau[i])
         self._run(n, members)
-        self._steps[members] += n
         yaw = self._body().yaw
         turn = np.mod(yaw - self._yaw + math.pi, 2 * math.pi) - math.pi
-        self._theta = np.where(members, self._theta + turn, self._theta)
-        self._yaw = np.where(members, yaw, self._yaw)
+        if len(ids) == self.size:
+            self._steps += n
+            self._theta, self._yaw = self._theta + turn, yaw
+        else:
+            self._steps[ids] += n
+            self._theta = np.where(members, self._theta + turn, self._theta)
+            self._yaw = np.where(members, yaw, self._yaw)
 
     def refresh(self) -> None:
         """Read every member's state from its ``MjData`` again (after it was edited directly)."""
-        self.worlds.gather(np.ones(self.size, dtype=bool))
+        self.worlds.gather(range(self.size))
 
     def measure(self) -> BatchMeasurement:
         """Ideal sensors of every member: pose, axle-centre velocity (world), gyro, encoders."""
-        body = self._body()
-        w = self.worlds
-        Q, V = w.Q, w.V
+        body, w = self._body(), self.worlds
+        phi, psi = w.Q[:, w.wheel_q], w.V[:, w.wheel_v]  # copies (fancy indexing)
         return BatchMeasurement(
             t=float(self._steps.max()) * self.physics_dt,
-            x=body.x.copy(),
-            y=body.y.copy(),
-            theta=self._theta.copy(),
-            xdot=body.vx.copy(),
-            ydot=body.vy.copy(),
+            x=body.x,
+            y=body.y,
+            theta=self._theta,
+            xdot=body.vx,
+            ydot=body.vy,
             yaw_rate=body.oz,
-            phi_L=Q[:, w.wheel_q[0]].copy(),
-            phi_R=Q[:, w.wheel_q[1]].copy(),
-            psi_L=V[:, w.wheel_v[0]].copy(),
-            psi_R=V[:, w.wheel_v[1]].copy(),
+            phi_L=phi[:, 0],
+            phi_R=phi[:, 1],
+            psi_L=psi[:, 0],
+            psi_R=psi[:, 1],
         )
 
     def truth(self) -> BatchTruth:
@@ -359,19 +399,21 @@ class BatchMujocoPlant:
         surface = self._r[:, None] * w.V[:, w.wheel_v]
         den = np.where(np.abs(surface) >= SLIP_GUARD, surface, np.copysign(SLIP_GUARD, surface))
         slip = np.clip((surface - V_x) / den, -1.0, 1.0)
-        mu = self.friction.mu_below(*body.hubs)
+        mu = self.friction.mu_below(*body.hubs) if self._patchy else self.friction.mu.copy()
         if self.contact is None:
             # The sensor gives the wheel's force on the floor; the floor's on the wheel is minus it.
-            fwx = -w.S[:, [w.force[0], w.force[1]]]
-            fwy = -w.S[:, [w.force[0] + 1, w.force[1] + 1]]
+            fw = -w.S[:, self._force_cols]  # (B, 4): x_L, x_R, y_L, y_R
+            fwx, fwy = fw[:, :2], fw[:, 2:]
             F_x, F_y = fwx * c[:, None] + fwy * s[:, None], fwy * c[:, None] - fwx * s[:, None]
         else:
-            F_x, F_y = self._forces[:, :, 0], self._forces[:, :, 1]
+            forces = self._forces.copy()
+            F_x, F_y = forces[:, :, 0], forces[:, :, 1]
         angle = slip_angle(V_y, V_x, SLIP_GUARD)
+        normal, hit = self._normal.copy(), self._hit.astype(float)
         return BatchTruth(
-            x=body.x.copy(),
-            y=body.y.copy(),
-            theta=self._theta.copy(),
+            x=body.x,
+            y=body.y,
+            theta=self._theta,
             v=body.vx * c + body.vy * s,
             omega=body.oz,
             skid_u=-body.vx * s + body.vy * c,
@@ -379,14 +421,14 @@ class BatchMujocoPlant:
             slip_R=slip[:, 1],
             mu_L=mu[:, 0],
             mu_R=mu[:, 1],
-            normal_L=self._normal[:, 0].copy(),
-            normal_R=self._normal[:, 1].copy(),
-            contact_L=self._hit[:, 0].astype(float),
-            contact_R=self._hit[:, 1].astype(float),
-            Fx_L=F_x[:, 0].copy(),
-            Fx_R=F_x[:, 1].copy(),
-            Fy_L=F_y[:, 0].copy(),
-            Fy_R=F_y[:, 1].copy(),
+            normal_L=normal[:, 0],
+            normal_R=normal[:, 1],
+            contact_L=hit[:, 0],
+            contact_R=hit[:, 1],
+            Fx_L=F_x[:, 0],
+            Fx_R=F_x[:, 1],
+            Fy_L=F_y[:, 0],
+            Fy_R=F_y[:, 1],
             slip_angle_L=angle[:, 0],
             slip_angle_R=angle[:, 1],
         )

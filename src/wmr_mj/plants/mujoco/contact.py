@@ -148,7 +148,7 @@ class TireContact:
         self.uy = np.where(keep, uy_new, uy)
         wx = F_x * fx[:, None] - F_y * fy[:, None]
         wy = F_x * fy[:, None] + F_y * fx[:, None]
-        h = body.z[:, None] + SIDES * body.ez[:, None]
+        h = body.z[:, None] + SIDES * body.e[:, 2:3]
         zero = np.zeros_like(wx)
         wrench = np.stack((wx, wy, zero, h * wy, -h * wx, zero), axis=-1)
         return F_x, F_y, wrench

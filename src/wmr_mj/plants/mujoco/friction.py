@@ -35,7 +35,9 @@ class FrictionSampler:
         self._sy = np.zeros((n, 2))
         self._c2 = np.zeros((n, 2))
 
-    def sample(self, hx: np.ndarray, hy: np.ndarray, members: np.ndarray) -> np.ndarray:
+    def sample(
+        self, hx: np.ndarray, hy: np.ndarray, members: Sequence[int] | np.ndarray
+    ) -> np.ndarray:
         """Update ``mu`` of the ``members`` (indices) for hubs at ``(hx, hy)`` (B, 2) m.
 
         Returns:
@@ -53,7 +55,7 @@ class FrictionSampler:
             self.mu[i, j] = mu
         return changed
 
-    def forget(self, members: np.ndarray) -> None:
+    def forget(self, members: Sequence[int] | np.ndarray) -> None:
         """Make the next :meth:`sample` of the ``members`` (indices) sample unconditionally."""
         self._c2[members] = 0.0
         self.mu[members] = np.nan

@@ -18,8 +18,10 @@ class MujocoPlant:
     """The robot in MuJoCo on a friction field; implements :class:`wmr_mj.types.Plant`.
 
     The same code as a batch (:class:`BatchMujocoPlant`), so a run alone and a run inside a
-    batch give the same numbers. Conventions (settling, unwrapped heading, friction below the
-    hubs, period means of loads and forces) are in ``docs/physics.md``.
+    batch give the same numbers. After editing :attr:`data` directly, call :meth:`refresh`
+    before :meth:`measure`, :meth:`truth` or :meth:`problem` (:meth:`advance` reads it
+    anew). Conventions (settling, unwrapped heading, friction below the hubs, period means of
+    loads and forces) are in ``docs/physics.md``.
 
     Attributes:
         model, data: the compiled MuJoCo model and its data.
@@ -82,9 +84,12 @@ class MujocoPlant:
         """Integrate ``dt`` seconds, a positive whole number of physics steps (else ParamError)."""
         self.batch.advance(dt, _ONE)
 
+    def refresh(self) -> None:
+        """Read the state from :attr:`data` again, after editing it directly."""
+        self.batch.refresh()
+
     def measure(self) -> Measurement:
         """Ideal sensor readings now (see :meth:`BatchMujocoPlant.measure`)."""
-        self.batch.refresh()
         m = self.batch.measure()
         return Measurement(
             m.t,
@@ -102,7 +107,6 @@ class MujocoPlant:
 
     def truth(self) -> Truth:
         """Ground truth now (see :class:`wmr_mj.types.Truth` and ``docs/physics.md``)."""
-        self.batch.refresh()
         t = self.batch.truth()
         return Truth(
             float(t.x[0]),
@@ -129,5 +133,4 @@ class MujocoPlant:
 
     def problem(self) -> str | None:
         """Why the run should stop (bad command, non-finite state, MuJoCo warning), or None."""
-        self.batch.refresh()
         return self.batch.problems().get(0)

@@ -17,72 +17,98 @@ SIDES = np.array([1.0, -1.0])
 """Sign of each wheel's hub offset along the body ``y`` axis: left ``+b``, right ``-b``."""
 
 
+# Rotation entries r_IJ = BASE + COEF (q_a q_b + SIGN q_c q_d), row-major, quaternion (w, x, y, z):
+# the textbook formulas, with the same operations in the same order for every entry.
+_A = np.array([10, 6, 7, 6, 5, 11, 7, 11, 5])  # q_a q_b as an index into the (4, 4) products
+_B = np.array([15, 3, 2, 3, 15, 1, 2, 1, 10])  # q_c q_d
+_SIGN = np.array([1.0, -1.0, 1.0, 1.0, 1.0, -1.0, -1.0, 1.0, 1.0])
+_BASE = np.array([1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0])
+_COEF = np.array([-2.0, 2.0, 2.0, 2.0, -2.0, 2.0, 2.0, 2.0, -2.0])
+
+
 @dataclass(frozen=True, slots=True)
 class BodyState:
     """Pose and velocity of the chassis of B members, from ``qpos`` and ``qvel`` of its joint.
 
-    Every attribute is a (B,) array. ``R`` is the rotation world-from-body of the quaternion
-    ``(qw, qx, qy, qz)``; its entries are named ``rIJ`` (row I, column J).
-
     Attributes:
-        x, y, z: axle centre, m.
-        r00, r01, r02, r10, r11, r12, r20, r21, r22: rotation entries.
-        vx, vy: world velocity of the axle centre, m/s.
-        ox, oy, oz: world angular velocity, rad/s (``oz`` the yaw rate).
-        ex, ey, ez: the left hub's offset from the axle centre, ``b R[:, 1]``, m (the right
-            hub's is minus it).
-        b: half track, m.
+        pos: axle centre, (B, 3) m.
+        R: rotation world-from-body of the quaternion, (B, 3, 3).
+        vel: world velocity of the axle centre, (B, 3) m/s.
+        omega: world angular velocity, (B, 3) rad/s.
+        b: half track, (B,) m.
     """
 
-    x: np.ndarray
-    y: np.ndarray
-    z: np.ndarray
-    r00: np.ndarray
-    r01: np.ndarray
-    r02: np.ndarray
-    r10: np.ndarray
-    r11: np.ndarray
-    r12: np.ndarray
-    r20: np.ndarray
-    r21: np.ndarray
-    r22: np.ndarray
-    vx: np.ndarray
-    vy: np.ndarray
-    ox: np.ndarray
-    oy: np.ndarray
-    oz: np.ndarray
-    ex: np.ndarray
-    ey: np.ndarray
-    ez: np.ndarray
+    pos: np.ndarray
+    R: np.ndarray
+    vel: np.ndarray
+    omega: np.ndarray
     b: np.ndarray
+
+    @property
+    def x(self) -> np.ndarray:
+        """Axle centre x, (B,) m."""
+        return self.pos[:, 0]
+
+    @property
+    def y(self) -> np.ndarray:
+        """Axle centre y, (B,) m."""
+        return self.pos[:, 1]
+
+    @property
+    def z(self) -> np.ndarray:
+        """Axle centre height, (B,) m."""
+        return self.pos[:, 2]
+
+    @property
+    def vx(self) -> np.ndarray:
+        """World x velocity of the axle centre, (B,) m/s."""
+        return self.vel[:, 0]
+
+    @property
+    def vy(self) -> np.ndarray:
+        """World y velocity of the axle centre, (B,) m/s."""
+        return self.vel[:, 1]
+
+    @property
+    def oz(self) -> np.ndarray:
+        """Yaw rate (world z of the angular velocity), (B,) rad/s."""
+        return self.omega[:, 2]
+
+    @property
+    def e(self) -> np.ndarray:
+        """The left hub's offset from the axle centre, ``b R[:, 1]``, (B, 3) m (right: minus)."""
+        return self.b[:, None] * self.R[:, :, 1]
 
     @property
     def hubs(self) -> tuple[np.ndarray, np.ndarray]:
         """Floor points below the hubs, ``(hx, hy)``, (B, 2) each, m."""
-        return hub_points(self.x, self.y, self.ex, self.ey)
+        e = self.e
+        return hub_points(self.x, self.y, e[:, 0], e[:, 1])
 
     @property
     def spin(self) -> np.ndarray:
         """The chassis' rotation rate about the axle (body ``y``), rad/s, (B,)."""
-        return self.ox * self.r01 + self.oy * self.r11 + self.oz * self.r21
+        o, R = self.omega, self.R
+        return o[:, 0] * R[:, 0, 1] + o[:, 1] * R[:, 1, 1] + o[:, 2] * R[:, 2, 1]
 
     @property
     def yaw(self) -> np.ndarray:
         """Heading of the body ``x`` axis on the floor, in (-pi, pi], rad, (B,)."""
         # math.atan2 member by member, not np.arctan2: the two differ in the last bit for
         # about 8 % of arguments, and the heading feeds back into every controller.
-        sines, cosines = self.r10.tolist(), self.r00.tolist()
+        sines, cosines = self.R[:, 1, 0].tolist(), self.R[:, 0, 0].tolist()
         return np.array([math.atan2(s, c) for s, c in zip(sines, cosines, strict=True)])
 
     def floor_heading(self) -> tuple[np.ndarray, np.ndarray]:
         """Unit vector ``(fx, fy)`` along the wheels' heading on the floor (normal to the axle)."""
-        norm = np.hypot(self.r01, self.r11)
-        return self.r11 / norm, -self.r01 / norm
+        r01, r11 = self.R[:, 0, 1], self.R[:, 1, 1]
+        norm = np.hypot(r01, r11)
+        return r11 / norm, -r01 / norm
 
     def hub_velocity(self, c: np.ndarray, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Each hub's ground velocity along ``(c, s)`` and across it (left positive), m/s.
 
-        Hub velocity = axle-centre velocity +- omega x e (left +, right -).
+        Hub velocity = axle-centre velocity +- omega x (b R[:, 1]) (left +, right -).
 
         Args:
             c: x component of a unit heading, (B,).
@@ -91,31 +117,23 @@ class BodyState:
         Returns:
             ``(V_x, V_y)``, (B, 2) each.
         """
-        # omega x (b R[:, 1]), the rotational part of the left hub's velocity.
-        rx = self.b * (self.oy * self.r21 - self.oz * self.r11)
-        ry = self.b * (self.oz * self.r01 - self.ox * self.r21)
+        o, R, b = self.omega, self.R, self.b
+        rx = b * (o[:, 1] * R[:, 2, 1] - o[:, 2] * R[:, 1, 1])
+        ry = b * (o[:, 2] * R[:, 0, 1] - o[:, 0] * R[:, 2, 1])
         along, across = rx * c + ry * s, ry * c - rx * s
-        v_fwd, v_lat = self.vx * c + self.vy * s, -self.vx * s + self.vy * c
+        vx, vy = self.vel[:, 0], self.vel[:, 1]
+        v_fwd, v_lat = vx * c + vy * s, -vx * s + vy * c
         return (
             v_fwd[:, None] + SIDES * along[:, None],
             v_lat[:, None] + SIDES * across[:, None],
         )
 
 
-def rotation(q: np.ndarray) -> tuple[np.ndarray, ...]:
-    """Rotation entries ``(r00, r01, ..., r22)`` of unit quaternions ``q`` (B, 4), w first."""
-    qw, qx, qy, qz = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
-    return (
-        1 - 2 * (qy * qy + qz * qz),
-        2 * (qx * qy - qw * qz),
-        2 * (qx * qz + qw * qy),
-        2 * (qx * qy + qw * qz),
-        1 - 2 * (qx * qx + qz * qz),
-        2 * (qy * qz - qw * qx),
-        2 * (qx * qz - qw * qy),
-        2 * (qy * qz + qw * qx),
-        1 - 2 * (qx * qx + qy * qy),
-    )
+def rotation(q: np.ndarray) -> np.ndarray:
+    """Rotation matrices world-from-body of unit quaternions ``q`` (B, 4), w first: (B, 3, 3)."""
+    products = (q[:, :, None] * q[:, None, :]).reshape(len(q), 16)
+    inner = products[:, _A] + _SIGN * products[:, _B]
+    return (_BASE + _COEF * inner).reshape(len(q), 3, 3)
 
 
 def hub_points(
@@ -138,28 +156,7 @@ def body_state(root_q: np.ndarray, root_v: np.ndarray, b: np.ndarray) -> BodySta
         The :class:`BodyState`.
     """
     R = rotation(root_q[:, 3:7])
-    r00, r01, r02, r10, r11, r12, r20, r21, r22 = R
-    wx, wy, wz = root_v[:, 3], root_v[:, 4], root_v[:, 5]
-    return BodyState(
-        x=root_q[:, 0],
-        y=root_q[:, 1],
-        z=root_q[:, 2],
-        r00=r00,
-        r01=r01,
-        r02=r02,
-        r10=r10,
-        r11=r11,
-        r12=r12,
-        r20=r20,
-        r21=r21,
-        r22=r22,
-        vx=root_v[:, 0],
-        vy=root_v[:, 1],
-        ox=r00 * wx + r01 * wy + r02 * wz,
-        oy=r10 * wx + r11 * wy + r12 * wz,
-        oz=r20 * wx + r21 * wy + r22 * wz,
-        ex=b * r01,
-        ey=b * r11,
-        ez=b * r21,
-        b=b,
-    )
+    terms = R * root_v[:, None, 3:6]
+    omega = terms[:, :, 0] + terms[:, :, 1] + terms[:, :, 2]
+    pos, vel = root_q[:, 0:3].copy(), root_v[:, 0:3].copy()  # the inputs get overwritten
+    return BodyState(pos=pos, R=R, vel=vel, omega=omega, b=b)

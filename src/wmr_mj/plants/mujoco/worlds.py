@@ -116,6 +116,7 @@ class Worlds:
         self.S = np.zeros((n, d0.sensordata.size))
         self.H = np.zeros((n, d0.history.size))
         self._views = [(d.qpos, d.qvel, d.sensordata) for d in self.datas]
+        self.version = 0  # counts gathers: a cache of Q, V, S is stale once it moves
         self._saved = [np.empty(mujoco.mj_stateSize(m, _STATE)) for m in self.models]
 
     def spin_mass(self, i: int, r: float) -> float:
@@ -124,19 +125,20 @@ class Worlds:
         inertia = float(m.body_inertia[self.body_ids["wheel_L"], 1])
         return (inertia + float(m.dof_armature[self.wheel_v[0]])) / r**2
 
-    def gather(self, members: np.ndarray) -> None:
-        """Copy the ``members``' (B,) bool ``qpos``, ``qvel`` and ``sensordata`` into Q, V, S."""
+    def gather(self, ids: Sequence[int]) -> None:
+        """Copy the members' ``ids`` ``qpos``, ``qvel`` and ``sensordata`` into Q, V, S."""
+        self.version += 1
         Q, V, S = self.Q, self.V, self.S
         views = self._views
-        for i in np.flatnonzero(members).tolist():
+        for i in ids:
             q, v, s = views[i]
             Q[i] = q
             V[i] = v
             S[i] = s
 
-    def gather_history(self, members: np.ndarray) -> None:
-        """Copy the ``members``' sensor histories into H."""
-        for i in np.flatnonzero(members).tolist():
+    def gather_history(self, ids: Sequence[int]) -> None:
+        """Copy the members' ``ids`` sensor histories into H."""
+        for i in ids:
             self.H[i] = self.datas[i].history
 
     def last_steps(self, k: int) -> np.ndarray:
@@ -146,8 +148,8 @@ class Worlds:
 
     def touch_history(self, order: np.ndarray) -> np.ndarray:
         """Both wheels' normal loads at the ring positions ``order`` (B, k): (B, 2, k) N."""
-        cols = self._h_touch[None, :, None] + order[:, None, :]
-        return np.take_along_axis(self.H[:, None, :], cols, axis=2)
+        rows = np.arange(len(order))[:, None, None]
+        return self.H[rows, self._h_touch[None, :, None] + order[:, None, :]]
 
     def hub_history(self, i: int, order: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Member ``i``'s hub positions ``(x, y)`` at ring positions ``order`` (k,): (k, 2) m."""
