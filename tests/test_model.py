@@ -369,3 +369,27 @@ def test_friction_written_every_step_is_mu_below_the_hub() -> None:
             PATCHY.mu_at(x - ex, y - ey),
         )
     assert changes > 5  # the path really crosses patch boundaries
+
+
+def test_a_whole_periods_normal_load_is_the_mean_of_its_single_steps() -> None:
+    # The plant takes a Coulomb period in one mj_step(m, d, n) call and reads the steps'
+    # normal loads from the touch sensors' history: they must be the single steps' values.
+    plant = MujocoPlant(PAPER, Terrain(0.4))
+    model, data = plant.model, plant.data
+    ref = mujoco.MjData(model)
+    for _ in range(30):
+        mujoco.mj_copyData(ref, model, data)
+        plant.apply(2.5, 3.0)
+        plant.advance(0.005)  # five steps in one call
+        ref.ctrl[:] = data.ctrl  # the torques after the motor limit
+        loads = []
+        for _ in range(5):
+            mujoco.mj_step(model, ref)
+            loads.append(ref.sensordata[[model.sensor_adr[model.sensor("touch_L").id],
+                                         model.sensor_adr[model.sensor("touch_R").id]]])  # fmt: skip
+        assert np.array_equal(ref.qpos, data.qpos)
+        total = np.zeros(2)
+        for f in loads:
+            total += f
+        truth = plant.truth()
+        assert (truth.normal_L, truth.normal_R) == tuple((total / 5).tolist())

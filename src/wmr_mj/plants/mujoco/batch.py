@@ -294,8 +294,9 @@ class BatchMujocoPlant:
         on = members[:, None]
         fz = np.where(on, w.S[:, w.touch], self._fz)
         for _ in range(k):
-            hx, hy = self._hubs_now()
-            self.friction.sample(hx, hy, ids)
+            if self._patchy:
+                hx, hy = self._hubs_now()
+                self.friction.sample(hx, hy, ids)
             F_x, F_y, wrench = self.contact.step(
                 self._body(), w.V[:, w.wheel_v], self._r, fz, self.friction.mu,
                 self.physics_dt, members,

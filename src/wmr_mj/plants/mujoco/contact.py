@@ -121,17 +121,18 @@ class TireContact:
             kappa, alpha = ux_new / self.sig_x, np.arctan(uy_new / self.sig_y)
             rho = self.utilisation(kappa, alpha, mu)
             slide = rho > 1.0
-            # Past the peak the patch slides: its elastic deformation is held at the peak's
-            # (no slip memory to spring back from once sliding stops), and the force follows
-            # the kinematic slip if that is past the peak too.
-            k_hold, a_hold = self.hold(kappa, alpha, np.where(slide, rho, 1.0))
-            ux_new = np.where(slide, k_hold * self.sig_x, ux_new)
-            uy_new = np.where(slide, np.tan(a_hold) * self.sig_y, uy_new)
-            k_kin = tire.slip_ratio(V_r, V_x, SLIP_GUARD)
-            a_kin = tire.slip_angle(V_y, V_x, SLIP_GUARD)
-            kin = slide & (self.utilisation(k_kin, a_kin, mu) > 1.0)
-            kappa = np.where(kin, k_kin, np.where(slide, k_hold, kappa))
-            alpha = np.where(kin, a_kin, np.where(slide, a_hold, alpha))
+            if slide.any():  # (where no wheel slides, every np.where below keeps the left side)
+                # Past the peak the patch slides: its elastic deformation is held at the
+                # peak's (no slip memory to spring back from once sliding stops), and the
+                # force follows the kinematic slip if that is past the peak too.
+                k_hold, a_hold = self.hold(kappa, alpha, np.where(slide, rho, 1.0))
+                ux_new = np.where(slide, k_hold * self.sig_x, ux_new)
+                uy_new = np.where(slide, np.tan(a_hold) * self.sig_y, uy_new)
+                k_kin = tire.slip_ratio(V_r, V_x, SLIP_GUARD)
+                a_kin = tire.slip_angle(V_y, V_x, SLIP_GUARD)
+                kin = slide & (self.utilisation(k_kin, a_kin, mu) > 1.0)
+                kappa = np.where(kin, k_kin, np.where(slide, k_hold, kappa))
+                alpha = np.where(kin, a_kin, np.where(slide, a_hold, alpha))
             F_x, F_y = self.force(kappa, alpha, fz, mu)
             # The damper acts on the elastic deformation only, fading with the slope of the
             # force curve (Fiala's is (1 - rho)^2 of the initial one); off once sliding.
@@ -143,14 +144,18 @@ class TireContact:
             cap = np.where(total > mu * fz, mu * fz / np.where(total > 0.0, total, 1.0), 1.0)
             F_x = np.where(damped, Fd_x * cap, F_x)
             F_y = np.where(damped, Fd_y * cap, F_y)
-        keep = members[:, None]
-        self.ux = np.where(keep, ux_new, ux)
-        self.uy = np.where(keep, uy_new, uy)
-        wx = F_x * fx[:, None] - F_y * fy[:, None]
-        wy = F_x * fy[:, None] + F_y * fx[:, None]
+        if members.all():
+            self.ux, self.uy = ux_new, uy_new
+        else:
+            keep = members[:, None]
+            self.ux = np.where(keep, ux_new, ux)
+            self.uy = np.where(keep, uy_new, uy)
+        wrench = np.zeros((*F_x.shape, 6))
+        wx = wrench[:, :, 0] = F_x * fx[:, None] - F_y * fy[:, None]
+        wy = wrench[:, :, 1] = F_x * fy[:, None] + F_y * fx[:, None]
         h = body.z[:, None] + SIDES * body.e[:, 2:3]
-        zero = np.zeros_like(wx)
-        wrench = np.stack((wx, wy, zero, h * wy, -h * wx, zero), axis=-1)
+        wrench[:, :, 3] = h * wy
+        wrench[:, :, 4] = -h * wx
         return F_x, F_y, wrench
 
     def reset(self) -> None:

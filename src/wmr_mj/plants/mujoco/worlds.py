@@ -116,6 +116,7 @@ class Worlds:
         self.S = np.zeros((n, d0.sensordata.size))
         self.H = np.zeros((n, d0.history.size))
         self._views = [(d.qpos, d.qvel, d.sensordata) for d in self.datas]
+        self._xfrc = [d.xfrc_applied for d in self.datas]
         self.version = 0  # counts gathers: a cache of Q, V, S is stale once it moves
         self._saved = [np.empty(mujoco.mj_stateSize(m, _STATE)) for m in self.models]
 
@@ -172,7 +173,7 @@ class Worlds:
 
     def set_wrench(self, i: int, wrench: np.ndarray) -> None:
         """Apply world wrenches (2, 6) to member ``i``'s wheel bodies for the next step."""
-        self.datas[i].xfrc_applied[self._wheel_bodies] = wrench
+        self._xfrc[i][self._wheel_bodies] = wrench
 
     def save(self, i: int) -> None:
         """Keep member ``i``'s integration state for :meth:`restore`."""
