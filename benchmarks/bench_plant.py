@@ -28,7 +28,7 @@ from collections.abc import Callable
 import mujoco
 import numpy as np
 
-from wmr_mj.plants.mujoco import BatchMujocoPlant, Member, MujocoParams
+from wmr_mj.plants.mujoco import BatchMujocoPlant, Member, MujocoParams, build_spec
 from wmr_mj.plants.terrain import Patch, Terrain
 from wmr_mj.types import Pose, RobotParams
 
@@ -156,30 +156,14 @@ def patch_counts(periods: int, repeats: int) -> None:
 
 
 def one_world(n: int) -> mujoco.MjModel:
-    """``n`` copies of the robot in one model, each on its own floor pairs, not touching."""
-    world = mujoco.MjSpec()
-    world.option.timestep = PHYSICS_DT
-    floor = world.worldbody.add_geom()
-    floor.name, floor.type, floor.size = "floor", mujoco.mjtGeom.mjGEOM_PLANE, [0, 0, 0.05]
-    floor.contype, floor.conaffinity = 0, 1
-    plant = BatchMujocoPlant(members(1, "coulomb"), PHYSICS_DT)
-    robot_xml = plant.models[0]
-    for i in range(n):
-        spec = mujoco.MjSpec.from_string(_xml(robot_xml))
+    """``n`` copies of the robot in one model, 3 m apart on one floor (no contacts between)."""
+    xml = build_spec(RobotParams(), Terrain(0.9), MujocoParams(), PHYSICS_DT).to_xml()
+    world = mujoco.MjSpec.from_string(xml)
+    for i in range(1, n):
         frame = world.worldbody.add_frame()
         frame.pos = [3.0 * i, 0.0, 0.0]
-        frame.attach_body(spec.body("chassis"), f"r{i}_", "")
+        frame.attach_body(mujoco.MjSpec.from_string(xml).body("chassis"), f"r{i}_", "")
     return world.compile()
-
-
-def _xml(model: mujoco.MjModel) -> str:
-    import tempfile
-    from pathlib import Path
-
-    with tempfile.TemporaryDirectory() as tmp:
-        path = Path(tmp) / "robot.xml"
-        mujoco.mj_saveLastXML(str(path), model)
-        return path.read_text()
 
 
 def world_and_threads(periods: int, repeats: int) -> None:

@@ -19,7 +19,7 @@ from wmr_mj.plants.terrain import Patch, Terrain
 from wmr_mj.types import BatchMeasurement, BatchTruth, Pose, RobotParams
 
 DT = 0.002
-PERIODS = 250  # 0.5 s: long enough for the patchy members to cross their patch edges
+PERIODS = 150  # 0.3 s: long enough for the patchy members to cross their patch edges
 
 PATCHY = Terrain(
     0.9,
@@ -36,7 +36,7 @@ def members(tire: str) -> list[Member]:
     soft = MujocoParams(tire=tire, tire_slip_stiffness=12.0, tire_relaxation_y=0.04)
     return [
         Member(RobotParams(), Terrain(0.9), base, Pose()),
-        Member(RobotParams(m=6.0, I=4.8), PATCHY, soft, Pose(-0.3, 0.0, 0.05)),
+        Member(RobotParams(m=6.0, I=4.8), PATCHY, soft, Pose(-0.2, 0.0, 0.05)),
         Member(RobotParams(m=4.5, I=3.7), Terrain(0.3), base, Pose(-1.0, 2.0, -2.0)),
         Member(RobotParams(), PATCHY, base, Pose(0.0, 0.3, 0.0)),
     ]

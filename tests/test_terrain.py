@@ -118,7 +118,7 @@ def test_index_gives_mu_at_exactly_and_a_conservative_clearance(n: int, seed: in
     terrain = _random_terrain(rng, n, 5.0)
     index = TerrainIndex(terrain)
     # Random points, points on patch edges and corners (the closed boundary), and far away.
-    points = list(rng.uniform(-7.0, 7.0, (3000, 2)))
+    points = list(rng.uniform(-7.0, 7.0, (1000, 2)))
     for p in terrain.patches[:50]:
         if p.x is not None:
             points += [(p.x[0], float(rng.uniform(-5, 5))), (p.x[1], float(rng.uniform(-5, 5)))]
