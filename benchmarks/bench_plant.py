@@ -14,8 +14,9 @@ robot-step (one member, one physics step) and as a ratio to bare stepping of the
 * **one world or threads**: 64 robots in one ``MjModel`` (no collisions between them) against
   64 models, and two threads each stepping half of 64 models against one thread.
 
-Each timing is the best of ``--repeats`` runs, the configurations taking turns run by run, so
-that load from other processes on a shared machine hits them alike.
+Each timing is the best of ``--repeats`` runs of process CPU time (wall time for the threads),
+the configurations taking turns run by run, so that load from other processes on a shared
+machine hits them alike.
 """
 
 from __future__ import annotations
@@ -32,6 +33,7 @@ from wmr_mj.plants.mujoco import BatchMujocoPlant, Member, MujocoParams, build_s
 from wmr_mj.plants.terrain import Patch, Terrain
 from wmr_mj.types import Pose, RobotParams
 
+clock = time.process_time  # CPU time: on a shared machine, wall time mostly measures the queue
 PHYSICS_DT = 1e-3
 CONTROL_DT = 2e-3
 SUB = 2
@@ -59,11 +61,11 @@ def bare(plant: BatchMujocoPlant, periods: int) -> Callable[[], float]:
             mujoco.mj_copyData(d, m, src)
             d.ctrl[:] = (tau_L[i], tau_R[i])
         step = mujoco.mj_step
-        start = time.perf_counter()
+        start = clock()
         for _ in range(periods):
             for m, d, _src in pairs:
                 step(m, d, SUB)
-        return time.perf_counter() - start
+        return clock() - start
 
     return run
 
@@ -75,14 +77,14 @@ def loop(make: Callable[[], BatchMujocoPlant], periods: int) -> Callable[[], flo
         plant = make()
         tau_L, tau_R = tau(plant.size)
         active = np.ones(plant.size, dtype=bool)
-        start = time.perf_counter()
+        start = clock()
         for _ in range(periods):
             plant.measure()
             plant.truth()
             plant.apply(tau_L, tau_R)
             plant.advance(CONTROL_DT, active)
             plant.problems()
-        return time.perf_counter() - start
+        return clock() - start
 
     return run
 
@@ -137,9 +139,9 @@ def patch_counts(periods: int, repeats: int) -> None:
     setup: dict[int, float] = {}
     for n in (0, 100, 10_000):
         terrain = scattered(n)
-        start = time.perf_counter()
+        start = clock()
         plant = BatchMujocoPlant(members(1, "coulomb", terrain), PHYSICS_DT)
-        setup[n] = time.perf_counter() - start
+        setup[n] = clock() - start
         runs[f"bare {n}"] = bare(plant, periods)
         runs[f"plant {n}"] = loop(
             lambda t=terrain: BatchMujocoPlant(members(1, "coulomb", t), PHYSICS_DT), periods
@@ -176,7 +178,7 @@ def world_and_threads(periods: int, repeats: int) -> None:
     step = mujoco.mj_step
 
     def serial() -> float:
-        start = time.perf_counter()
+        start = time.perf_counter()  # wall time, as the threads'
         for _ in range(periods):
             for m, d in pairs:
                 step(m, d, SUB)
@@ -191,7 +193,7 @@ def world_and_threads(periods: int, repeats: int) -> None:
                     step(m, d, SUB)
 
         workers = [threading.Thread(target=work, args=(h,)) for h in halves]
-        start = time.perf_counter()
+        start = time.perf_counter()  # wall time: CPU time would add up both threads
         for w in workers:
             w.start()
         for w in workers:

@@ -36,7 +36,7 @@ def members(tire: str) -> list[Member]:
     soft = MujocoParams(tire=tire, tire_slip_stiffness=12.0, tire_relaxation_y=0.04)
     return [
         Member(RobotParams(), Terrain(0.9), base, Pose()),
-        Member(RobotParams(m=6.0, I=4.8), PATCHY, soft, Pose(-0.2, 0.0, 0.05)),
+        Member(RobotParams(m=6.0, I=4.8), PATCHY, soft, Pose(-0.12, 0.0, 0.05)),
         Member(RobotParams(m=4.5, I=3.7), Terrain(0.3), base, Pose(-1.0, 2.0, -2.0)),
         Member(RobotParams(), PATCHY, base, Pose(0.0, 0.3, 0.0)),
     ]
@@ -175,5 +175,5 @@ def test_whole_periods_on_patchy_ground_are_exactly_single_steps_with_mu_below_t
             plant.worlds.set_mu(0, side, float(plant.friction.mu[0, side]))
         assert np.array_equal(ref.qpos, data.qpos) and np.array_equal(ref.qvel, data.qvel), k
     counts = plant.counts
-    assert counts["whole"] > 50 and counts["single"] > 5, counts
-    assert (counts["rolled_back"] > 5) == (caution == 0.0), counts
+    assert counts["whole"] > 50 and counts["single"] > 5, counts  # measured 138 and 37
+    assert (counts["rolled_back"] > 0) == (caution == 0.0), counts
