@@ -377,6 +377,7 @@ def test_a_whole_periods_normal_load_is_the_mean_of_its_single_steps() -> None:
     plant = MujocoPlant(PAPER, Terrain(0.4))
     model, data = plant.model, plant.data
     ref = mujoco.MjData(model)
+    touch = [model.sensor_adr[model.sensor(f"touch_{side}").id] for side in "LR"]
     for _ in range(30):
         mujoco.mj_copyData(ref, model, data)
         plant.apply(2.5, 3.0)
@@ -385,8 +386,7 @@ def test_a_whole_periods_normal_load_is_the_mean_of_its_single_steps() -> None:
         loads = []
         for _ in range(5):
             mujoco.mj_step(model, ref)
-            loads.append(ref.sensordata[[model.sensor_adr[model.sensor("touch_L").id],
-                                         model.sensor_adr[model.sensor("touch_R").id]]])  # fmt: skip
+            loads.append(ref.sensordata[touch])
         assert np.array_equal(ref.qpos, data.qpos)
         total = np.zeros(2)
         for f in loads:
