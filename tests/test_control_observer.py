@@ -9,9 +9,8 @@ import pytest
 
 from wmr_mj.control import registry
 from wmr_mj.control.observer import DisturbanceObserver
-from wmr_mj.plants.ideal import IdealPlant, IdealPlantParams
+from wmr_mj.plants.ideal import BatchIdealPlant, IdealPlantParams
 from wmr_mj.reference import ReferenceParams, make_reference
-from wmr_mj.sim.adapter import ScalarPlants
 from wmr_mj.types import BatchRef, Pose, RobotParams
 
 M_HAT, L, DT = 5.0, 30.0, 1e-3
@@ -125,11 +124,8 @@ def _closed_loop_errors() -> np.ndarray:
     ]
     ctrl = spec.factory(params, [robot] * 3, DT)
     ctrl.observer = _FlippedSign(ctrl.observer, np.array([1.0, 1.0, -1.0]))  # type: ignore[attr-defined]
-    plants = ScalarPlants(
-        [
-            IdealPlant(robot, IdealPlantParams(disturbance="paper"), DT, Pose(0.0, -0.1, 0.0))
-            for _ in range(3)
-        ]
+    plants = BatchIdealPlant(
+        [robot] * 3, [IdealPlantParams(disturbance="paper")] * 3, DT, [Pose(0.0, -0.1, 0.0)] * 3
     )
     ref = make_reference(ReferenceParams(kind="circle", v=1.0, omega=0.5, ramp_time=1.0))
     t = np.arange(8000) * DT

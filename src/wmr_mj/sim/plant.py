@@ -1,23 +1,19 @@
 """The plants of a batch: which scenarios may share one, and building it.
 
-Until the plants are batched themselves, a batch is B scalar plants behind
-:class:`~wmr_mj.sim.adapter.ScalarPlants`; a batch of one runs its scalar plant directly.
+:func:`wmr_mj.plants.structure_key` groups the scenarios; a group of several runs on the
+batched plant of :func:`wmr_mj.plants.build_batch`, a lone member on its scalar plant (the
+same code as a batch of one, on floats at its interface).
 """
 
 from __future__ import annotations
 
-from collections.abc import Hashable, Sequence
-from typing import Any
+from collections.abc import Sequence
 
+from ..plants import build_batch, structure_key
 from ..scenario import Scenario
-from ..types import Plant
-from .adapter import ScalarPlants
+from ..types import BatchPlant, Plant
 
-
-def structure_key(scenario: Scenario) -> Hashable:
-    """Scenarios with equal keys can share one batch (same plant kind and time steps)."""
-    p = scenario.plant
-    return (p.kind, p.physics_dt, p.control_dt)
+__all__ = ["build_group", "build_plant", "structure_key"]
 
 
 def build_plant(scenario: Scenario) -> Plant:
@@ -34,12 +30,13 @@ def build_plant(scenario: Scenario) -> Plant:
     )
 
 
-def build_group(scenarios: Sequence[Scenario]) -> tuple[Any, Plant | None]:
-    """The batch plant of scenarios of one structure key, and the scalar plant of a lone one.
+def build_group(scenarios: Sequence[Scenario]) -> tuple[BatchPlant | None, Plant | None]:
+    """The plant of scenarios of one structure key.
 
     Returns:
-        ``(batch, single)``: ``single`` is the member's own scalar plant when there is one
-        member (the loop then runs on floats), else None.
+        ``(batch, None)`` for several members, ``(None, single)`` for one: the member's scalar
+        plant (the loop then runs on floats).
     """
-    plants = [build_plant(s) for s in scenarios]
-    return ScalarPlants(plants), plants[0] if len(plants) == 1 else None
+    if len(scenarios) == 1:
+        return None, build_plant(scenarios[0])
+    return build_batch(scenarios), None
