@@ -211,3 +211,29 @@ def test_view_under_xvfb_shows_the_scene_and_writes_outputs(xvfb, tmp_path):
     assert "icy_patch / uncompensated: ran to t = 4 s" in out
     assert json.loads(metrics.read_text())["metrics"]["sim_time_s"] == pytest.approx(4.0)
     assert rrd.stat().st_size > 0
+
+
+def test_the_viewer_is_handed_the_data_the_loop_steps():
+    """Each sync shows the state one frame period on: the plant's exposed MjData is stepped."""
+    scenario = short(duration=0.2)
+    seen: list[tuple[float, np.ndarray]] = []
+
+    def launch(model, data, key_callback):
+        handle = FakeHandle(model, close_after=1000)
+        sync = handle.sync
+
+        def record() -> None:
+            seen.append((data.time, data.qpos[:2].copy()))
+            sync()
+
+        handle.sync = record  # type: ignore[method-assign]
+        return handle
+
+    viewer = ViewerObserver(scenario, launch=launch)
+    simulate(scenario, "paper", observers=[viewer])
+    frame = viewer.every * scenario.plant.control_dt
+    times = np.array([t for t, _ in seen])
+    assert len(seen) > 5
+    np.testing.assert_allclose(np.diff(times), frame, rtol=1e-9)
+    moved = np.linalg.norm(seen[-1][1] - seen[0][1])
+    assert moved > 0.01  # a frozen copy stays put; the ramp has covered about 3 cm by 0.2 s
