@@ -25,17 +25,10 @@ from .ensemble import ensemble
 
 PATH_EVERY = 10
 """A member's path keeps every PATH_EVERY-th sample of its trace (x, y)."""
-SUMMARY_METRICS: tuple[str, ...] = (
-    "rms_position_error_m",
-    "max_position_error_m",
-    "rms_heading_error_rad",
-    "final_position_error_m",
-    "settling_time_s",
-    "effort_Nm2s",
-    "saturation_fraction",
-    "slip_estimate_rms_error",
-)
-"""Metrics summarised over the members (``diverged`` gets a rate instead)."""
+SUMMARY_METRICS: tuple[str, ...] = METRIC_NAMES[: METRIC_NAMES.index("diverged")]
+"""Metrics summarised over the members: the tracking and effort figures, the ones before
+``diverged`` in :data:`~wmr_mj.metrics.METRIC_NAMES` (``diverged`` gets a rate instead; the
+run's times and step count are not outcomes)."""
 PAIRED_METRICS: tuple[str, ...] = (
     "rms_position_error_m",
     "max_position_error_m",
