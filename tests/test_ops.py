@@ -28,12 +28,15 @@ UNARY = {
     "floor": ops.floor,
     "exp": lambda x: ops.exp(x / 10),
     "tanh": ops.tanh,
+    "arctan": ops.arctan,
     "absolute": ops.absolute,
     "wrap_angle": ops.wrap_angle,
     "remainder_2pi": ops.remainder_2pi,
 }
 BINARY = {
     "arctan2": ops.arctan2,
+    "hypot": ops.hypot,
+    "angle_step": ops.angle_step,
     "div": ops.div,
     "clip": lambda x, y: ops.clip(x, -abs(y) if isinstance(y, float) else -np.abs(y), 5.0),
     "where": lambda x, y: ops.where(x > y, x, y),

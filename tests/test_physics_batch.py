@@ -159,9 +159,9 @@ def test_whole_periods_on_patchy_ground_are_exactly_single_steps_with_mu_below_t
         tau = np.array(torques(k, np.array([1]))).T  # (1, 2)
         plant.apply(tau[:, 0], tau[:, 1])
         plant.advance(DT, one)
-        lim = np.array([m.robot.torque_limit])
+        lim = np.array([[m.robot.torque_limit]])
         ref.ctrl[:] = torque_speed_limit(
-            tau, ref.qvel[wheels][None, :], lim, np.array([m.params.motor_no_load_speed])
+            tau, ref.qvel[wheels][None, :], lim, np.array([[m.params.motor_no_load_speed]])
         )[0]
         for _ in range(2):
             x, y, _z, qw, qx, qy, qz = ref.qpos[a : a + 7]

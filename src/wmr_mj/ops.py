@@ -120,11 +120,34 @@ def wrap_angle(angle: Value) -> Value:
     return wrapped
 
 
+def angle_step(new: Value, old: Value) -> Value:
+    """The turn from heading ``old`` to ``new`` (rad), wrapped into [-pi, pi).
+
+    Python's float ``%`` and ``np.mod`` are the same algorithm (``fmod``, then one exact
+    correction toward the divisor's sign), so floats take the fast one.
+    """
+    if isinstance(new, np.ndarray) or isinstance(old, np.ndarray):
+        return np.mod(new - old + math.pi, TWO_PI) - math.pi
+    return (new - old + math.pi) % TWO_PI - math.pi
+
+
 def arctan2(y: Value, x: Value) -> Value:
     """``atan2(y, x)``, rad: numpy's for both."""
     if isinstance(y, np.ndarray) or isinstance(x, np.ndarray):
         return np.arctan2(y, x)
     return float(np.arctan2(y, x))
+
+
+def arctan(x: Value) -> Value:
+    """``atan(x)``, rad: numpy's for both."""
+    return np.arctan(x) if isinstance(x, np.ndarray) else float(np.arctan(x))
+
+
+def hypot(x: Value, y: Value) -> Value:
+    """``sqrt(x^2 + y^2)`` without overflow: numpy's for both (libm's differs in the last bit)."""
+    if isinstance(x, np.ndarray) or isinstance(y, np.ndarray):
+        return np.hypot(x, y)
+    return float(np.hypot(x, y))
 
 
 def any_true(x: Value) -> bool:

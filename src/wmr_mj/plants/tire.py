@@ -36,6 +36,8 @@ import math
 
 import numpy as np
 
+from .. import ops
+
 TIRE_MODELS: tuple[str, ...] = ("coulomb", "fiala", "magic_formula")
 """Names a scenario may give ``plant.mujoco.tire``; ``coulomb`` is MuJoCo's own contact."""
 
@@ -81,7 +83,10 @@ def slip_angle(v_y: Array, v_x: Array, guard: float = 1e-2) -> np.ndarray:
         The slip angle in (-pi/2, pi/2).
 
     """
-    return np.arctan(np.asarray(v_y, dtype=float) / np.maximum(np.abs(v_x), guard))
+    if isinstance(v_y, np.ndarray) or isinstance(v_x, np.ndarray):
+        return np.arctan(np.asarray(v_y, dtype=float) / np.maximum(np.abs(v_x), guard))
+    # one wheel on floats (the single plant): the same bits as an element of an array
+    return ops.arctan(ops.div(float(v_y), max(abs(float(v_x)), guard)))
 
 
 def relax(u: Array, v_slip: Array, v_ref: Array, sigma: Array, dt: float) -> np.ndarray:

@@ -17,6 +17,7 @@ from collections.abc import Sequence
 import mujoco
 import numpy as np
 
+from ... import ops
 from ...errors import ParamError
 from ...types import BatchMeasurement, BatchTruth
 from ..tire import slip_angle
@@ -25,7 +26,7 @@ from .friction import FrictionSampler
 from .model import HISTORY
 from .motor import saturate, torque_speed_limit
 from .params import SLIP_GUARD
-from .state import BodyState, body_state
+from .state import SIDES, BodyState, batch_body_state, wheel_slip
 from .worlds import Member, Worlds
 
 
@@ -65,8 +66,8 @@ class BatchMujocoPlant:
         n = len(members)
         self._r = np.array([m.robot.r for m in members])
         self._b = np.array([m.robot.b for m in members])
-        self._limit = np.array([m.robot.torque_limit for m in members])
-        self._psi0 = np.array([m.params.motor_no_load_speed for m in members])
+        self._limit = np.array([[m.robot.torque_limit] for m in members])  # (B, 1) N m
+        self._psi0 = np.array([[m.params.motor_no_load_speed] for m in members])  # rad/s
         spin = np.array([w.spin_mass(i, m.robot.r) for i, m in enumerate(members)])
         self.contact: TireContact | None = None
         if self.tire != "coulomb":
@@ -92,7 +93,8 @@ class BatchMujocoPlant:
         self._fz = np.zeros((n, 2))
         # Periods taken whole, whole but rolled back, and step by step (coulomb; diagnostics).
         self.counts = {"whole": 0, "rolled_back": 0, "single": 0}
-        self._cache: tuple[int, BodyState] = (-1, body_state(w.Q[:0, :7], w.V[:0, :6], self._b[:0]))
+        empty = batch_body_state(w.Q[:0, :7], w.V[:0, :6], self._b[:0])
+        self._cache: tuple[int, BodyState] = (-1, empty)
         # A period is tried whole when a hub's headroom exceeds this many times its last
         # period's travel (plus 0.1 mm); 0 tries every period whole (tests force rollbacks).
         self.caution = 3.0
@@ -152,12 +154,12 @@ class BatchMujocoPlant:
         """The chassis state of the last gather (computed once per gather)."""
         w = self.worlds
         if self._cache[0] != w.version:
-            self._cache = (w.version, body_state(w.Q[:, w.root_q], w.V[:, w.root_v], self._b))
+            self._cache = (w.version, batch_body_state(w.Q[:, w.root_q], w.V[:, w.root_v], self._b))
         return self._cache[1]
 
     def _hubs_now(self) -> tuple[np.ndarray, np.ndarray]:
         """Floor points below the hubs from the last gathered ``qpos``, (B, 2) each, m."""
-        return self._body().hubs
+        return self._body().hubs(SIDES)
 
     def _resample(self, members: np.ndarray) -> None:
         """Sample every wheel of ``members`` where its hub is now and write it into the model."""
@@ -354,14 +356,13 @@ class BatchMujocoPlant:
         ids = np.flatnonzero(members).tolist()
         if not ids:
             return
-        w = self.worlds
-        w.gather(ids)
+        w = self.worlds  # gathered at the end of the last period (or by refresh)
         tau = torque_speed_limit(self._cmd, w.V[:, w.wheel_v], self._limit, self._psi0)
         for i in ids:
             w.set_torques(i, tau[i])
         self._run(n, members)
         yaw = self._body().yaw
-        turn = np.mod(yaw - self._yaw + math.pi, 2 * math.pi) - math.pi
+        turn = ops.angle_step(yaw, self._yaw)
         if len(ids) == self.size:
             self._steps += n
             self._theta, self._yaw = self._theta + turn, yaw
@@ -396,11 +397,9 @@ class BatchMujocoPlant:
         """Ground truth of every member (definitions in ``docs/physics.md``)."""
         body, w = self._body(), self.worlds
         c, s = np.cos(self._theta), np.sin(self._theta)
-        V_x, V_y = body.hub_velocity(c, s)
-        surface = self._r[:, None] * w.V[:, w.wheel_v]
-        den = np.where(np.abs(surface) >= SLIP_GUARD, surface, np.copysign(SLIP_GUARD, surface))
-        slip = np.clip((surface - V_x) / den, -1.0, 1.0)
-        mu = self.friction.mu_below(*body.hubs) if self._patchy else self.friction.mu.copy()
+        V_x, V_y = body.hub_velocity(c, s, SIDES)
+        slip = wheel_slip(self._r[:, None] * w.V[:, w.wheel_v], V_x, SLIP_GUARD)
+        mu = self.friction.mu_below(*body.hubs(SIDES)) if self._patchy else self.friction.mu.copy()
         if self.contact is None:
             # The sensor gives the wheel's force on the floor; the floor's on the wheel is minus it.
             fw = -w.S[:, self._force_cols]  # (B, 4): x_L, x_R, y_L, y_R
@@ -439,14 +438,14 @@ class BatchMujocoPlant:
         out: dict[int, str] = {}
         w = self.worlds
         finite = np.asarray(np.isfinite(w.Q).all(axis=1) & np.isfinite(w.V).all(axis=1))
-        for i in range(self.size):
-            t = float(self._steps[i]) * self.physics_dt
+        dt = self.physics_dt
+        for i, ok in enumerate(finite.tolist()):
             if self._bad[i] is not None:
                 out[i] = str(self._bad[i])
-            elif not finite[i]:
-                out[i] = f"non-finite MuJoCo state at t = {t:.4f} s"
+            elif not ok:
+                out[i] = f"non-finite MuJoCo state at t = {float(self._steps[i]) * dt:.4f} s"
             else:
                 warning = w.warning(i)
                 if warning is not None:
-                    out[i] = f"{warning} by t = {t:.4f} s"
+                    out[i] = f"{warning} by t = {float(self._steps[i]) * dt:.4f} s"
         return out

@@ -112,7 +112,7 @@ class TireContact:
             at the floor point below the hub, and the moment of its offset from the hub).
         """
         fx, fy = body.floor_heading()
-        V_x, V_y = body.hub_velocity(fx, fy)
+        V_x, V_y = body.hub_velocity(fx, fy, SIDES)
         V_r = r[:, None] * (psi + body.spin[:, None])
         ux, uy = self.ux, self.uy
         with np.errstate(all="ignore"):  # members that diverged carry NaN; they stop anyway
@@ -153,7 +153,7 @@ class TireContact:
         wrench = np.zeros((*F_x.shape, 6))
         wx = wrench[:, :, 0] = F_x * fx[:, None] - F_y * fy[:, None]
         wy = wrench[:, :, 1] = F_x * fy[:, None] + F_y * fx[:, None]
-        h = body.z[:, None] + SIDES * body.e[:, 2:3]
+        h = body.hub_height(SIDES)
         wrench[:, :, 3] = h * wy
         wrench[:, :, 4] = -h * wx
         return F_x, F_y, wrench

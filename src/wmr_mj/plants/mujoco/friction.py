@@ -43,9 +43,12 @@ class FrictionSampler:
         Returns:
             (B, 2) bool: where ``mu`` changed (the caller writes it into the model).
         """
-        need = np.zeros(self.mu.shape, dtype=bool)
-        sub = (hx[members] - self._sx[members]) ** 2 + (hy[members] - self._sy[members]) ** 2
-        need[members] = sub >= self._c2[members]
+        if len(members) == len(self.mu):  # every member: no fancy indexing (the tyre steps)
+            need = (hx - self._sx) ** 2 + (hy - self._sy) ** 2 >= self._c2
+        else:
+            need = np.zeros(self.mu.shape, dtype=bool)
+            sub = (hx[members] - self._sx[members]) ** 2 + (hy[members] - self._sy[members]) ** 2
+            need[members] = sub >= self._c2[members]
         changed = np.zeros_like(need)
         for i, j in zip(*np.nonzero(need), strict=True):
             px, py = float(hx[i, j]), float(hy[i, j])

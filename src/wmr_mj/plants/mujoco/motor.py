@@ -1,43 +1,51 @@
-"""The wheel motors: saturation, and the torque-speed line of a DC motor at its voltage limit."""
+"""The wheel motors: saturation, and the torque-speed line of a DC motor at its voltage limit.
+
+Written once over floats (one wheel of one robot) or broadcasting arrays (a batch: (B, 2)
+torques against (B, 1) limits), with the same bits either way (:mod:`wmr_mj.ops`).
+"""
 
 from __future__ import annotations
 
-import numpy as np
+from ... import ops
+from ...ops import Value
 
 
-def saturate(tau: np.ndarray, limit: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _smaller(a: Value, b: Value) -> Value:
+    return ops.where(b < a, b, a)
+
+
+def _larger(a: Value, b: Value) -> Value:
+    return ops.where(a < b, b, a)
+
+
+def saturate(tau: Value, limit: Value) -> tuple[Value, Value]:
     """Clip commanded torques at ``+-limit``; a non-finite command becomes 0.
 
     Args:
-        tau: commanded torques, (B, 2) N m.
-        limit: each member's torque limit, (B,) N m.
+        tau: commanded torque, N m.
+        limit: torque limit, N m.
 
     Returns:
-        The saturated torques (B, 2) and a (B, 2) mask of the commands that were not finite.
+        The saturated torque and whether the command was not finite.
     """
-    bad = ~np.isfinite(tau)
-    lim = limit[:, None]
-    return np.minimum(lim, np.maximum(-lim, np.where(bad, 0.0, tau))), bad
+    bad = ops.logical_not(ops.isfinite(tau))
+    return _smaller(limit, _larger(-limit, ops.where(bad, 0.0, tau))), bad
 
 
-def torque_speed_limit(
-    tau: np.ndarray, psi: np.ndarray, limit: np.ndarray, no_load_speed: np.ndarray
-) -> np.ndarray:
-    """Torques the motors can deliver at wheel speeds ``psi``, N m, (B, 2).
+def torque_speed_limit(tau: Value, psi: Value, limit: Value, no_load_speed: Value) -> Value:
+    """Torque the motor can deliver at wheel speed ``psi``, N m.
 
     Along the rotation the ceiling is ``limit (1 - |psi| / no_load_speed)``; against it
-    (braking) the full limit. A member with ``no_load_speed`` 0 is an ideal torque source.
+    (braking) the full limit. A motor with ``no_load_speed`` 0 is an ideal torque source.
 
     Args:
-        tau: commanded, saturated torques, (B, 2) N m.
-        psi: wheel speeds, (B, 2) rad/s.
-        limit: torque limits, (B,) N m.
-        no_load_speed: each member's no-load speed, (B,) rad/s (0 = no limit).
+        tau: commanded, saturated torque, N m.
+        psi: wheel speed, rad/s.
+        limit: torque limit, N m.
+        no_load_speed: no-load speed, rad/s (0 = no limit).
     """
-    on = (no_load_speed > 0)[:, None]
-    f = psi / np.where(on, no_load_speed[:, None], 1.0)
-    lim = limit[:, None]
-    capped = np.minimum(
-        lim * np.minimum(1.0, 1.0 - f), np.maximum(-lim * np.minimum(1.0, 1.0 + f), tau)
-    )
-    return np.where(on, capped, tau)
+    on = no_load_speed > 0
+    f = psi / ops.where(on, no_load_speed, 1.0)
+    ceiling = limit * _smaller(1.0, 1.0 - f)
+    floor = -limit * _smaller(1.0, 1.0 + f)
+    return ops.where(on, _smaller(ceiling, _larger(floor, tau)), tau)

@@ -1,9 +1,12 @@
-"""The robot's state as MuJoCo holds it, read for a batch: rotation, hubs and their velocities.
+"""The robot's state as MuJoCo holds it: rotation, hubs and their velocities, written once.
 
 One implementation of the rotation of a free body from its ``qpos`` quaternion and of the
-wheel hubs' positions and ground velocities, over arrays with a leading batch axis (B
-members, the left wheel in column 0 of every ``(B, 2)`` array, the right in column 1). The
-plant's friction sampling, tyre contact, measurement and truth all read the state through it.
+wheel hubs' positions and ground velocities. Every field and law works on a Python float (one
+robot, :class:`~wmr_mj.plants.mujoco.single.SingleMujocoPlant`) or on a (B,) array (B
+members, :class:`~wmr_mj.plants.mujoco.batch.BatchMujocoPlant`) with the same bits, as
+:mod:`wmr_mj.ops` has it. Per-wheel laws take ``side``: ``+1.0`` (left) or ``-1.0`` (right)
+for a float, :data:`SIDES` for a batch (the result is then (B, 2), the left wheel in column 0).
+The plant's friction sampling, tyre contact, measurement and truth all read the state here.
 """
 
 from __future__ import annotations
@@ -13,150 +16,177 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ... import ops
+from ...ops import Value
+
 SIDES = np.array([1.0, -1.0])
 """Sign of each wheel's hub offset along the body ``y`` axis: left ``+b``, right ``-b``."""
 
 
+def per_wheel(centre: Value, side: Value, offset: Value) -> Value:
+    """``centre + side offset``: a float for a float ``side``, (B, 2) for ``side = SIDES``."""
+    if isinstance(centre, np.ndarray):
+        return centre[:, None] + side * offset[:, None]
+    return centre + side * offset
+
+
+@dataclass(slots=True)  # not frozen: a frozen init costs 6 us on floats, read every period
+class BodyState:
+    """Pose and velocity of the chassis, from ``qpos`` and ``qvel`` of its free joint.
+
+    Each field is a float or a (B,) array.
+
+    Attributes:
+        x, y, z: axle centre, m.
+        r00, r01, r02, r10, r11, r12, r20, r21, r22: rotation world-from-body, row-major.
+        vx, vy: world velocity of the axle centre, m/s.
+        ox, oy, oz: world angular velocity, rad/s (``oz`` is the yaw rate).
+        b: half track, m.
+    """
+
+    x: Value
+    y: Value
+    z: Value
+    r00: Value
+    r01: Value
+    r02: Value
+    r10: Value
+    r11: Value
+    r12: Value
+    r20: Value
+    r21: Value
+    r22: Value
+    vx: Value
+    vy: Value
+    ox: Value
+    oy: Value
+    oz: Value
+    b: Value
+
+    def hubs(self, side: Value) -> tuple[Value, Value]:
+        """Floor points ``(hx, hy)`` below the hubs of ``side``, m (the offset ``b R[:, 1]``)."""
+        return (
+            per_wheel(self.x, side, self.b * self.r01),
+            per_wheel(self.y, side, self.b * self.r11),
+        )
+
+    def hub_height(self, side: Value) -> Value:
+        """Height of the hubs of ``side`` above the floor, m."""
+        return per_wheel(self.z, side, self.b * self.r21)
+
+    @property
+    def spin(self) -> Value:
+        """The chassis' rotation rate about the axle (body ``y``), rad/s."""
+        return (self.ox * self.r01 + self.oy * self.r11) + self.oz * self.r21
+
+    @property
+    def yaw(self) -> Value:
+        """Heading of the body ``x`` axis on the floor, in (-pi, pi], rad."""
+        # math.atan2 member by member, not np.arctan2: the two differ in the last bit for
+        # about 8 % of arguments, and the heading feeds back into every controller.
+        if not isinstance(self.r10, np.ndarray):
+            return math.atan2(self.r10, self.r00)
+        sines, cosines = self.r10.tolist(), self.r00.tolist()
+        return np.array([math.atan2(s, c) for s, c in zip(sines, cosines, strict=True)])
+
+    def floor_heading(self) -> tuple[Value, Value]:
+        """Unit vector ``(fx, fy)`` along the wheels' heading on the floor (normal to the axle)."""
+        r01, r11 = self.r01, self.r11
+        norm = np.hypot(r01, r11)
+        if not isinstance(norm, np.ndarray):
+            norm = float(norm)
+        return r11 / norm, -r01 / norm
+
+    def hub_velocity(self, c: Value, s: Value, side: Value) -> tuple[Value, Value]:
+        """The hubs' ground velocity along the unit heading ``(c, s)`` and across it, m/s.
+
+        Hub velocity = axle-centre velocity +- omega x (b R[:, 1]) (left +, right -); the
+        across component is positive to the left.
+        """
+        b = self.b
+        rx = b * (self.oy * self.r21 - self.oz * self.r11)
+        ry = b * (self.oz * self.r01 - self.ox * self.r21)
+        along, across = rx * c + ry * s, ry * c - rx * s
+        vx, vy = self.vx, self.vy
+        v_fwd, v_lat = vx * c + vy * s, -vx * s + vy * c
+        return per_wheel(v_fwd, side, along), per_wheel(v_lat, side, across)
+
+
 # Rotation entries r_IJ = BASE + COEF (q_a q_b + SIGN q_c q_d), row-major, quaternion (w, x, y, z):
-# the textbook formulas, with the same operations in the same order for every entry.
-_A = np.array([10, 6, 7, 6, 5, 11, 7, 11, 5])  # q_a q_b as an index into the (4, 4) products
+# the textbook formulas as one table, evaluated on floats or on (4, B) at once (a few numpy
+# operations instead of some fifty), with the same operations in the same order either way.
+_A = np.array([10, 6, 7, 6, 5, 11, 7, 11, 5])  # q_a q_b as an index into the 16 products
 _B = np.array([15, 3, 2, 3, 15, 1, 2, 1, 10])  # q_c q_d
 _SIGN = np.array([1.0, -1.0, 1.0, 1.0, 1.0, -1.0, -1.0, 1.0, 1.0])
 _BASE = np.array([1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0])
 _COEF = np.array([-2.0, 2.0, 2.0, 2.0, -2.0, 2.0, 2.0, 2.0, -2.0])
+_ENTRIES = tuple(
+    zip(_A.tolist(), _B.tolist(), _SIGN.tolist(), _BASE.tolist(), _COEF.tolist(), strict=True)
+)
 
 
-@dataclass(frozen=True, slots=True)
-class BodyState:
-    """Pose and velocity of the chassis of B members, from ``qpos`` and ``qvel`` of its joint.
-
-    Attributes:
-        pos: axle centre, (B, 3) m.
-        R: rotation world-from-body of the quaternion, (B, 3, 3).
-        vel: world velocity of the axle centre, (B, 3) m/s.
-        omega: world angular velocity, (B, 3) rad/s.
-        b: half track, (B,) m.
-    """
-
-    pos: np.ndarray
-    R: np.ndarray
-    vel: np.ndarray
-    omega: np.ndarray
-    b: np.ndarray
-
-    @property
-    def x(self) -> np.ndarray:
-        """Axle centre x, (B,) m."""
-        return self.pos[:, 0]
-
-    @property
-    def y(self) -> np.ndarray:
-        """Axle centre y, (B,) m."""
-        return self.pos[:, 1]
-
-    @property
-    def z(self) -> np.ndarray:
-        """Axle centre height, (B,) m."""
-        return self.pos[:, 2]
-
-    @property
-    def vx(self) -> np.ndarray:
-        """World x velocity of the axle centre, (B,) m/s."""
-        return self.vel[:, 0]
-
-    @property
-    def vy(self) -> np.ndarray:
-        """World y velocity of the axle centre, (B,) m/s."""
-        return self.vel[:, 1]
-
-    @property
-    def oz(self) -> np.ndarray:
-        """Yaw rate (world z of the angular velocity), (B,) rad/s."""
-        return self.omega[:, 2]
-
-    @property
-    def e(self) -> np.ndarray:
-        """The left hub's offset from the axle centre, ``b R[:, 1]``, (B, 3) m (right: minus)."""
-        return self.b[:, None] * self.R[:, :, 1]
-
-    @property
-    def hubs(self) -> tuple[np.ndarray, np.ndarray]:
-        """Floor points below the hubs, ``(hx, hy)``, (B, 2) each, m."""
-        e = self.e
-        return hub_points(self.x, self.y, e[:, 0], e[:, 1])
-
-    @property
-    def spin(self) -> np.ndarray:
-        """The chassis' rotation rate about the axle (body ``y``), rad/s, (B,)."""
-        o, R = self.omega, self.R
-        return o[:, 0] * R[:, 0, 1] + o[:, 1] * R[:, 1, 1] + o[:, 2] * R[:, 2, 1]
-
-    @property
-    def yaw(self) -> np.ndarray:
-        """Heading of the body ``x`` axis on the floor, in (-pi, pi], rad, (B,)."""
-        # math.atan2 member by member, not np.arctan2: the two differ in the last bit for
-        # about 8 % of arguments, and the heading feeds back into every controller.
-        sines, cosines = self.R[:, 1, 0].tolist(), self.R[:, 0, 0].tolist()
-        return np.array([math.atan2(s, c) for s, c in zip(sines, cosines, strict=True)])
-
-    def floor_heading(self) -> tuple[np.ndarray, np.ndarray]:
-        """Unit vector ``(fx, fy)`` along the wheels' heading on the floor (normal to the axle)."""
-        r01, r11 = self.R[:, 0, 1], self.R[:, 1, 1]
-        norm = np.hypot(r01, r11)
-        return r11 / norm, -r01 / norm
-
-    def hub_velocity(self, c: np.ndarray, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Each hub's ground velocity along ``(c, s)`` and across it (left positive), m/s.
-
-        Hub velocity = axle-centre velocity +- omega x (b R[:, 1]) (left +, right -).
-
-        Args:
-            c: x component of a unit heading, (B,).
-            s: y component of it, (B,).
-
-        Returns:
-            ``(V_x, V_y)``, (B, 2) each.
-        """
-        o, R, b = self.omega, self.R, self.b
-        rx = b * (o[:, 1] * R[:, 2, 1] - o[:, 2] * R[:, 1, 1])
-        ry = b * (o[:, 2] * R[:, 0, 1] - o[:, 0] * R[:, 2, 1])
-        along, across = rx * c + ry * s, ry * c - rx * s
-        vx, vy = self.vel[:, 0], self.vel[:, 1]
-        v_fwd, v_lat = vx * c + vy * s, -vx * s + vy * c
-        return (
-            v_fwd[:, None] + SIDES * along[:, None],
-            v_lat[:, None] + SIDES * across[:, None],
-        )
+def rotation(quat: tuple[Value, Value, Value, Value]) -> list[Value]:
+    """The nine entries (row-major) of the rotation world-from-body of a unit quaternion."""
+    if isinstance(quat[0], np.ndarray):
+        q = np.stack(quat)  # (4, B)
+        p = (q[:, None, :] * q[None, :, :]).reshape(16, -1)
+        return list(_BASE[:, None] + _COEF[:, None] * (p[_A] + _SIGN[:, None] * p[_B]))
+    p = [a * b for a in quat for b in quat]
+    return [base + coef * (p[a] + sign * p[b]) for a, b, sign, base, coef in _ENTRIES]
 
 
-def rotation(q: np.ndarray) -> np.ndarray:
-    """Rotation matrices world-from-body of unit quaternions ``q`` (B, 4), w first: (B, 3, 3)."""
-    products = (q[:, :, None] * q[:, None, :]).reshape(len(q), 16)
-    inner = products[:, _A] + _SIGN * products[:, _B]
-    return (_BASE + _COEF * inner).reshape(len(q), 3, 3)
+def world_rate(r: list[Value], rate: tuple[Value, Value, Value]) -> list[Value]:
+    """``R w``: the body-frame angular velocity ``rate`` (rad/s) in the world frame."""
+    if isinstance(r[0], np.ndarray):
+        terms = np.stack(r).reshape(3, 3, -1) * np.stack(rate)[None, :, :]
+        return list(terms[:, 0] + terms[:, 1] + terms[:, 2])
+    wx, wy, wz = rate
+    return [(r[3 * i] * wx + r[3 * i + 1] * wy) + r[3 * i + 2] * wz for i in range(3)]
 
 
-def hub_points(
-    x: np.ndarray, y: np.ndarray, ex: np.ndarray, ey: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
-    """Floor points below both hubs, ``(hx, hy)`` (B, 2), from the axle centre and ``e``, m."""
-    return x[:, None] + SIDES * ex[:, None], y[:, None] + SIDES * ey[:, None]
-
-
-def body_state(root_q: np.ndarray, root_v: np.ndarray, b: np.ndarray) -> BodyState:
-    """Read B members' chassis state.
+def body_state(
+    pos: tuple[Value, Value, Value],
+    quat: tuple[Value, Value, Value, Value],
+    vel: tuple[Value, Value],
+    rate: tuple[Value, Value, Value],
+    b: Value,
+) -> BodyState:
+    """The chassis state from its free joint (floats for one robot, (B,) arrays for B).
 
     Args:
-        root_q: ``qpos`` of the free joint, (B, 7): position (m) and quaternion.
-        root_v: ``qvel`` of the free joint, (B, 6): world linear velocity (m/s) and body-frame
-            angular velocity (rad/s), MuJoCo's convention for a free joint.
-        b: half track of each member, (B,) m.
-
-    Returns:
-        The :class:`BodyState`.
+        pos: ``qpos`` position ``(x, y, z)``, m.
+        quat: ``qpos`` unit quaternion ``(w, x, y, z)``.
+        vel: ``qvel`` world linear velocity ``(vx, vy)``, m/s.
+        rate: ``qvel`` body-frame angular velocity, rad/s (MuJoCo's free-joint convention).
+        b: half track, m.
     """
-    R = rotation(root_q[:, 3:7])
-    terms = R * root_v[:, None, 3:6]
-    omega = terms[:, :, 0] + terms[:, :, 1] + terms[:, :, 2]
-    pos, vel = root_q[:, 0:3].copy(), root_v[:, 0:3].copy()  # the inputs get overwritten
-    return BodyState(pos=pos, R=R, vel=vel, omega=omega, b=b)
+    r = rotation(quat)
+    ox, oy, oz = world_rate(r, rate)
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = r
+    return BodyState(
+        pos[0], pos[1], pos[2], r00, r01, r02, r10, r11, r12, r20, r21, r22,
+        vel[0], vel[1], ox, oy, oz, b,
+    )  # fmt: skip
+
+
+def batch_body_state(root_q: np.ndarray, root_v: np.ndarray, b: np.ndarray) -> BodyState:
+    """B members' chassis state from their free joints' ``qpos`` (B, 7) and ``qvel`` (B, 6)."""
+    q = root_q.T.copy()  # (7, B): rows are contiguous, and the input gets overwritten
+    v = root_v.T.copy()
+    return body_state(
+        (q[0], q[1], q[2]), (q[3], q[4], q[5], q[6]), (v[0], v[1]), (v[3], v[4], v[5]), b
+    )
+
+
+def wheel_slip(surface: Value, v_x: Value, guard: float) -> Value:
+    """Slip of a wheel, ``(r psi - V_x) / (r psi)``, clipped to [-1, 1].
+
+    The paper's slip degree (``docs/physics.md``); the denominator is kept at least ``guard``
+    m/s in magnitude. ``surface`` is ``r psi`` and ``v_x`` the hub's ground speed, m/s.
+    """
+    den = ops.where(ops.absolute(surface) >= guard, surface, _copysign(guard, surface))
+    return ops.clip((surface - v_x) / den, -1.0, 1.0)
+
+
+def _copysign(a: float, b: Value) -> Value:
+    return np.copysign(a, b) if isinstance(b, np.ndarray) else math.copysign(a, b)

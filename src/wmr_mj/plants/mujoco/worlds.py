@@ -90,7 +90,9 @@ class Worlds:
         self.wheel_v = [self.dof_adr["wheel_L"], self.dof_adr["wheel_R"]]
         self._acts = [m0.actuator("motor_L").id, m0.actuator("motor_R").id]
         self._pairs = [m0.pair("wheel_L_floor").id, m0.pair("wheel_R_floor").id]
-        self._wheel_bodies = [self.body_ids["wheel_L"], self.body_ids["wheel_R"]]
+        left, right = self.body_ids["wheel_L"], self.body_ids["wheel_R"]
+        # adjacent bodies: a slice writes the wrenches in 0.5 us, a fancy index in 2
+        self._wheel_bodies = slice(left, left + 2) if right == left + 1 else [left, right]
 
         def adr(name: str) -> int:
             return int(m0.sensor_adr[m0.sensor(name).id])
@@ -117,6 +119,13 @@ class Worlds:
         self.H = np.zeros((n, d0.history.size))
         self._views = [(d.qpos, d.qvel, d.sensordata) for d in self.datas]
         self._xfrc = [d.xfrc_applied for d in self.datas]
+        self._ctrl = [d.ctrl for d in self.datas]
+        self._hist = [d.history for d in self.datas]
+        self._t_L, self._t_R = self._h_touch.tolist()
+        # both motors in actuator order 0, 1: a slice write (0.6 us) instead of a fancy one (1.8)
+        self._ctrl_all = self._acts == [0, 1] and m0.nu == 2
+        self._warnings = [d.warning.number for d in self.datas]  # views into each MjData
+        self._no_warning = bytes(self._warnings[0].nbytes)
         self.version = 0  # counts gathers: a cache of Q, V, S is stale once it moves
         self._saved = [np.empty(mujoco.mj_stateSize(m, _STATE)) for m in self.models]
 
@@ -159,7 +168,21 @@ class Worlds:
 
     def set_torques(self, i: int, tau: np.ndarray) -> None:
         """Write member ``i``'s motor commands ``(tau_L, tau_R)``, N m."""
-        self.datas[i].ctrl[self._acts] = tau
+        if self._ctrl_all:
+            self._ctrl[i][:] = tau
+        else:
+            self._ctrl[i][self._acts] = tau
+
+    def touch_loads(self, i: int, k: int) -> list[tuple[float, float]]:
+        """Member ``i``'s normal loads ``(L, R)`` (N) of its last ``k`` steps, oldest first.
+
+        Read from the member's sensor history itself (no copy into H), for a lone member.
+        """
+        h = self._hist[i]
+        newest = int(h[self._h_cursor])
+        t_L, t_R = self._t_L, self._t_R
+        pos = [(newest + j) % HISTORY for j in range(1 - k, 1)]
+        return [(float(h[t_L + p]), float(h[t_R + p])) for p in pos]
 
     def torques(self) -> np.ndarray:
         """Every member's motor commands, (B, 2) N m."""
@@ -185,9 +208,9 @@ class Worlds:
 
     def warning(self, i: int) -> str | None:
         """Member ``i``'s first MuJoCo warning, or None."""
-        warnings = self.datas[i].warning
-        if not warnings.number.any():  # 1 us; iterating the 7 stats costs 60 us
+        if self._warnings[i].tobytes() == self._no_warning:  # 0.4 us; .any() 2 us, the stats 60
             return None
+        warnings = self.datas[i].warning
         for w, stat in enumerate(warnings):
             if stat.number:
                 name = mujoco.mjtWarning(w).name
