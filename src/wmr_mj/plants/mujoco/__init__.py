@@ -3,8 +3,9 @@
 Modules by concern: :mod:`.params` (settings), :mod:`.model` (the MjSpec), :mod:`.state`
 (rotation, hubs and their velocities from ``qpos`` / ``qvel``), :mod:`.friction` (friction
 sampled below the hubs), :mod:`.contact` (tyre forces), :mod:`.motor` (saturation and the
-torque-speed line), :mod:`.batch` (B robots stepped together) and :mod:`.plant` (one robot,
-a batch of one). The physics behind them is in ``docs/physics.md``.
+torque-speed line), :mod:`.worlds` (the members' models and data), :mod:`.stepping` (a
+control period of physics steps), :mod:`.batch` (B robots together) and :mod:`.plant` (one
+robot, on floats). The physics behind them is in ``docs/physics.md``.
 """
 
 from ..terrain import patch_clearance

@@ -3,10 +3,8 @@
 Each member has its own ``MjModel`` and ``MjData`` (its robot's mass and inertia, its
 terrain's patch geoms), so a member's numbers never depend on the batch: MuJoCo steps it
 exactly as it would alone, and every law the plant adds (friction sampling, tyre forces,
-motor limit, normal-load averaging) is element-wise over the batch axis. Where no Python is
-needed between physics steps (Coulomb contact, and on patchy ground while no hub can reach a
-patch edge) a member takes its whole control period in one ``mj_step(m, d, n)`` call and the
-sensor histories of :func:`~wmr_mj.plants.mujoco.model.build_spec` give the per-step values.
+motor limit, normal-load averaging) is element-wise over the batch axis. This module places
+and settles the members and reads them out; :mod:`.stepping` takes them through a period.
 """
 
 from __future__ import annotations
@@ -23,10 +21,10 @@ from ...types import BatchMeasurement, BatchTruth
 from ..tire import slip_angle
 from .contact import TireContact, check_stiffness
 from .friction import FrictionSampler
-from .model import HISTORY
 from .motor import saturate, torque_speed_limit
 from .params import SLIP_GUARD
-from .state import SIDES, BodyState, batch_body_state, wheel_slip
+from .state import SIDES, wheel_slip
+from .stepping import PeriodStepper
 from .worlds import Member, Worlds
 
 
@@ -65,7 +63,6 @@ class BatchMujocoPlant:
         self.tire = members[0].params.tire
         n = len(members)
         self._r = np.array([m.robot.r for m in members])
-        self._b = np.array([m.robot.b for m in members])
         self._limit = np.array([[m.robot.torque_limit] for m in members])  # (B, 1) N m
         self._psi0 = np.array([[m.params.motor_no_load_speed] for m in members])  # rad/s
         spin = np.array([w.spin_mass(i, m.robot.r) for i, m in enumerate(members)])
@@ -78,27 +75,15 @@ class BatchMujocoPlant:
             mass = np.array([mem.robot.m for mem in members])
             self.contact = TireContact(self.tire, [mem.params for mem in members], spin, mass)
         self.friction = FrictionSampler([m.terrain for m in members])
-        self._patchy = not bool(self.friction.uniform.all())
         f = w.force
         self._force_cols = [f[0], f[1], f[0] + 1, f[1] + 1] if f else []
 
+        self.stepper = PeriodStepper(w, self.friction, self.contact, physics_dt, self._r)
         self._cmd = np.zeros((n, 2))
         self._bad: list[str | None] = [None] * n
         self._steps = np.zeros(n, dtype=np.int64)
         self._theta = np.zeros(n)
         self._yaw = np.zeros(n)
-        self._normal = np.zeros((n, 2))
-        self._hit = np.zeros((n, 2), dtype=bool)
-        self._forces = np.zeros((n, 2, 2))  # period means of (F_x, F_y) of each wheel, N
-        self._fz = np.zeros((n, 2))
-        # Periods taken whole, whole but rolled back, and step by step (coulomb; diagnostics).
-        self.counts = {"whole": 0, "rolled_back": 0, "single": 0}
-        empty = batch_body_state(w.Q[:0, :7], w.V[:0, :6], self._b[:0])
-        self._cache: tuple[int, BodyState] = (-1, empty)
-        # A period is tried whole when a hub's headroom exceeds this many times its last
-        # period's travel (plus 0.1 mm); 0 tries every period whole (tests force rollbacks).
-        self.caution = 3.0
-        self._moved = np.full(n, math.inf)  # hub displacement a step in the last period, m
         for i, member in enumerate(members):
             self._place(i, member)
 
@@ -114,10 +99,10 @@ class BatchMujocoPlant:
         mujoco.mj_forward(m, d)
         only = np.zeros(self.size, dtype=bool)
         only[i] = True
-        self._resample(only)
+        self.stepper.resample(only)
         n = round(member.params.settle_time / self.physics_dt)
         if n:
-            self._run(n, only)
+            self.stepper.run(n, only)
         # Keep the settled height and tilt; restore x, y and heading exactly; zero the rest.
         qw, qx, qy, qz = q[a + 3 : a + 7].tolist()
         yaw = math.atan2(2 * (qw * qz + qx * qy), 1 - 2 * (qy * qy + qz * qz))
@@ -138,183 +123,31 @@ class BatchMujocoPlant:
         mujoco.mj_forward(m, d)
         self._theta[i] = initial.theta
         w.gather([i])
-        self._yaw[i] = self._body().yaw[i]
-        self._resample(only)
+        self._yaw[i] = w.body().yaw[i]
+        self.stepper.resample(only)
         mujoco.mj_forward(m, d)
         # The clock restarts at 0: empty the sensor histories so the ring starts over too.
         d.history[:] = pristine
         w.gather([i])
-        self._normal[i] = w.S[i, w.touch]
-        self._hit[i] = self._normal[i] > 0.0
+        self.stepper.normal[i] = w.S[i, w.touch]
+        self.stepper.hit[i] = self.stepper.normal[i] > 0.0
         self._steps[i] = 0
 
-    # ---------------------------------------------------------------- state
-
-    def _body(self) -> BodyState:
-        """The chassis state of the last gather (computed once per gather)."""
-        w = self.worlds
-        if self._cache[0] != w.version:
-            self._cache = (w.version, batch_body_state(w.Q[:, w.root_q], w.V[:, w.root_v], self._b))
-        return self._cache[1]
-
-    def _hubs_now(self) -> tuple[np.ndarray, np.ndarray]:
-        """Floor points below the hubs from the last gathered ``qpos``, (B, 2) each, m."""
-        return self._body().hubs(SIDES)
-
-    def _resample(self, members: np.ndarray) -> None:
-        """Sample every wheel of ``members`` where its hub is now and write it into the model."""
-        ids = np.flatnonzero(members).tolist()
-        self.worlds.gather(ids)
-        hx, hy = self._hubs_now()
-        self.friction.forget(ids)
-        self.friction.sample(hx, hy, ids)
-        for i in ids:
-            for side in (0, 1):
-                self.worlds.set_mu(i, side, float(self.friction.mu[i, side]))
-
-    # ---------------------------------------------------------------- stepping
-
-    def _run(self, n: int, members: np.ndarray) -> None:
-        """Take ``n`` physics steps for ``members`` (gathered); period means of loads, forces."""
-        w = self.worlds
-        ids = np.flatnonzero(members).tolist()
-        full = len(ids) == self.size
-        sums = np.zeros((self.size, 2))
-        hit = np.zeros((self.size, 2), dtype=bool)
-        fsum = np.zeros((self.size, 2, 2))
-        patchy = self._patchy and bool((members & ~self.friction.uniform).any())
-        if patchy:
-            start_x, start_y = self._hubs_now()
-        done = 0
-        while done < n:
-            k = min(HISTORY, n - done)
-            if done:
-                w.gather(ids)
-            if self.contact is None:
-                self._chunk_coulomb(k, members, ids, sums, hit, patchy)
-            else:
-                self._chunk_tire(k, members, ids, sums, hit, fsum)
-            done += k
-        w.gather(ids)
-        if full:
-            self._normal, self._hit, self._forces = sums / n, hit, fsum / n
-        else:
-            self._normal[ids] = sums[ids] / n
-            self._hit[ids] = hit[ids]
-            self._forces[ids] = fsum[ids] / n
-        if patchy:
-            end_x, end_y = self._hubs_now()
-            moved = np.hypot(end_x - start_x, end_y - start_y).max(axis=1) / n
-            self._moved[ids] = moved[ids]
-
-    def _chunk_coulomb(
-        self,
-        k: int,
-        members: np.ndarray,
-        ids: list[int],
-        sums: np.ndarray,
-        hit: np.ndarray,
-        patchy: bool,
-    ) -> None:
-        fr, w = self.friction, self.worlds
-        fast, fast_ids, slow_ids = members, ids, []
-        if patchy:
-            # Whole periods where no hub can reach a patch edge: ground without patches, or
-            # headroom well beyond the last period's travel (checked afterwards from the hub
-            # histories, rolled back and redone step by step if a hub did get that far).
-            hx, hy = self._hubs_now()
-            room = fr.headroom(hx, hy).min(axis=1) > self.caution * (k * self._moved + 1e-4)
-            fast = members & (fr.uniform | room)
-            fast_ids = np.flatnonzero(fast).tolist()
-            slow_ids = np.flatnonzero(members & ~fast).tolist()
-        step = mujoco.mj_step
-        uniform = fr.uniform
-        for i in fast_ids:
-            if not uniform[i]:
-                w.save(i)
-            step(self.models[i], self.datas[i], k)
-        w.gather_history(fast_ids)
-        order = w.last_steps(k)
-        if patchy:
-            rolled = 0
-            for i in fast_ids:
-                if uniform[i]:
-                    continue
-                px, py = w.hub_history(i, order[i])
-                if not fr.stayed(px, py, i):
-                    w.restore(i)
-                    fast[i] = False
-                    slow_ids.append(i)
-                    rolled += 1
-            self.counts["rolled_back"] += rolled
-            self.counts["whole"] += len(fast_ids) - rolled
-            self.counts["single"] += len(slow_ids)
-        touch = w.touch_history(order)
-        every = len(fast_ids) == self.size and not slow_ids
-        for j in range(k):  # in time order, as the sums of single steps would add up
-            f = touch[:, :, j] if every else np.where(fast[:, None], touch[:, :, j], 0.0)
-            sums += f
-            hit |= f > 0.0
-        if slow_ids:
-            slow = np.zeros(self.size, dtype=bool)
-            slow[slow_ids] = True
-            self._one_by_one(k, slow, sorted(slow_ids), sums, hit)
-
-    def _one_by_one(
-        self, k: int, members: np.ndarray, ids: list[int], sums: np.ndarray, hit: np.ndarray
-    ) -> None:
-        """``k`` single physics steps, friction sampled and written before each."""
-        w = self.worlds
-        step = mujoco.mj_step
-        w.gather(ids)  # after a rollback
-        on = members[:, None]
-        for _ in range(k):
-            hx, hy = self._hubs_now()
-            changed = self.friction.sample(hx, hy, ids)
-            for i in ids:
-                for side in np.flatnonzero(changed[i]).tolist():
-                    w.set_mu(i, side, float(self.friction.mu[i, side]))
-                step(self.models[i], self.datas[i])
-            w.gather(ids)
-            f = np.where(on, w.S[:, w.touch], 0.0)
-            sums += f
-            hit |= f > 0.0
-
-    def _chunk_tire(
-        self,
-        k: int,
-        members: np.ndarray,
-        ids: list[int],
-        sums: np.ndarray,
-        hit: np.ndarray,
-        fsum: np.ndarray,
-    ) -> None:
-        """``k`` physics steps with the tyre model's forces, computed for the batch each step."""
-        assert self.contact is not None
-        w = self.worlds
-        step = mujoco.mj_step
-        on = members[:, None]
-        fz = np.where(on, w.S[:, w.touch], self._fz)
-        for _ in range(k):
-            if self._patchy:
-                hx, hy = self._hubs_now()
-                self.friction.sample(hx, hy, ids)
-            F_x, F_y, wrench = self.contact.step(
-                self._body(), w.V[:, w.wheel_v], self._r, fz, self.friction.mu,
-                self.physics_dt, members,
-            )  # fmt: skip
-            for i in ids:
-                w.set_wrench(i, wrench[i])
-                step(self.models[i], self.datas[i])
-            w.gather(ids)
-            fz = np.where(on, w.S[:, w.touch], fz)
-            sums += fz
-            hit |= fz > 0.0
-            fsum[:, :, 0] += F_x
-            fsum[:, :, 1] += F_y
-        self._fz = fz
-
     # ---------------------------------------------------------------- BatchPlant protocol
+
+    @property
+    def caution(self) -> float:
+        """See :attr:`PeriodStepper.caution` (whole periods on patchy ground)."""
+        return self.stepper.caution
+
+    @caution.setter
+    def caution(self, value: float) -> None:
+        self.stepper.caution = value
+
+    @property
+    def counts(self) -> dict[str, int]:
+        """Periods taken whole, whole but rolled back, and step by step (diagnostics)."""
+        return self.stepper.counts
 
     @property
     def size(self) -> int:
@@ -360,8 +193,8 @@ class BatchMujocoPlant:
         tau = torque_speed_limit(self._cmd, w.V[:, w.wheel_v], self._limit, self._psi0)
         for i in ids:
             w.set_torques(i, tau[i])
-        self._run(n, members)
-        yaw = self._body().yaw
+        self.stepper.run(n, members)
+        yaw = self.worlds.body().yaw
         turn = ops.angle_step(yaw, self._yaw)
         if len(ids) == self.size:
             self._steps += n
@@ -377,7 +210,7 @@ class BatchMujocoPlant:
 
     def measure(self) -> BatchMeasurement:
         """Ideal sensors of every member: pose, axle-centre velocity (world), gyro, encoders."""
-        body, w = self._body(), self.worlds
+        body, w = self.worlds.body(), self.worlds
         phi, psi = w.Q[:, w.wheel_q], w.V[:, w.wheel_v]  # copies (fancy indexing)
         return BatchMeasurement(
             t=float(self._steps.max()) * self.physics_dt,
@@ -395,21 +228,25 @@ class BatchMujocoPlant:
 
     def truth(self) -> BatchTruth:
         """Ground truth of every member (definitions in ``docs/physics.md``)."""
-        body, w = self._body(), self.worlds
+        body, w = self.worlds.body(), self.worlds
         c, s = np.cos(self._theta), np.sin(self._theta)
         V_x, V_y = body.hub_velocity(c, s, SIDES)
         slip = wheel_slip(self._r[:, None] * w.V[:, w.wheel_v], V_x, SLIP_GUARD)
-        mu = self.friction.mu_below(*body.hubs(SIDES)) if self._patchy else self.friction.mu.copy()
+        mu = (
+            self.friction.mu_below(*body.hubs(SIDES))
+            if self.stepper.patchy
+            else self.friction.mu.copy()
+        )
         if self.contact is None:
             # The sensor gives the wheel's force on the floor; the floor's on the wheel is minus it.
             fw = -w.S[:, self._force_cols]  # (B, 4): x_L, x_R, y_L, y_R
             fwx, fwy = fw[:, :2], fw[:, 2:]
             F_x, F_y = fwx * c[:, None] + fwy * s[:, None], fwy * c[:, None] - fwx * s[:, None]
         else:
-            forces = self._forces.copy()
+            forces = self.stepper.forces.copy()
             F_x, F_y = forces[:, :, 0], forces[:, :, 1]
         angle = slip_angle(V_y, V_x, SLIP_GUARD)
-        normal, hit = self._normal.copy(), self._hit.astype(float)
+        normal, hit = self.stepper.normal.copy(), self.stepper.hit.astype(float)
         return BatchTruth(
             x=body.x,
             y=body.y,

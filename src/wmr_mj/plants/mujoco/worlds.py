@@ -19,6 +19,7 @@ from ...types import Pose, RobotParams
 from ..terrain import Terrain
 from .model import HISTORY, build_model
 from .params import MAX_PHYSICS_DT, MujocoParams
+from .state import BodyState, batch_body_state
 
 _STATE = mujoco.mjtState.mjSTATE_INTEGRATION
 """What a rollback restores: everything the next step depends on."""
@@ -127,6 +128,8 @@ class Worlds:
         self._warnings = [d.warning.number for d in self.datas]  # views into each MjData
         self._no_warning = bytes(self._warnings[0].nbytes)
         self.version = 0  # counts gathers: a cache of Q, V, S is stale once it moves
+        self.half_track = np.array([m.robot.b for m in members])
+        self._body: tuple[int, BodyState] | None = None
         self._saved = [np.empty(mujoco.mj_stateSize(m, _STATE)) for m in self.models]
 
     def spin_mass(self, i: int, r: float) -> float:
@@ -145,6 +148,13 @@ class Worlds:
             Q[i] = q
             V[i] = v
             S[i] = s
+
+    def body(self) -> BodyState:
+        """The members' chassis state as last gathered (computed once per gather)."""
+        if self._body is None or self._body[0] != self.version:
+            q, v = self.Q[:, self.root_q], self.V[:, self.root_v]
+            self._body = (self.version, batch_body_state(q, v, self.half_track))
+        return self._body[1]
 
     def gather_history(self, ids: Sequence[int]) -> None:
         """Copy the members' ``ids`` sensor histories into H."""
