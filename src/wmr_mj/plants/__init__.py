@@ -33,6 +33,9 @@ def structure_key(scenario: Scenario) -> Hashable:
 def build_batch(scenarios: Sequence[Scenario]) -> BatchPlant:
     """The batched plant of ``scenarios``, member ``i`` built from ``scenarios[i]``.
 
+    The MuJoCo members' models leave out the textures (nobody renders a batch; the scalar
+    plant a lone run or a viewer uses keeps them).
+
     Raises:
         WmrError: if the scenarios are empty or their :func:`structure_key` differ.
     """
@@ -54,7 +57,7 @@ def build_batch(scenarios: Sequence[Scenario]) -> BatchPlant:
     from .mujoco import BatchMujocoPlant, Member
 
     members = [Member(s.plant_robot, s.terrain, s.plant.mujoco, s.initial) for s in scenarios]
-    return BatchMujocoPlant(members, first.physics_dt)
+    return BatchMujocoPlant(members, first.physics_dt, textures=False)  # never rendered
 
 
 __all__ = ["build_batch", "structure_key"]

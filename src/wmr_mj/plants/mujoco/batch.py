@@ -42,6 +42,8 @@ class BatchMujocoPlant:
     Args:
         members: the robots to build.
         physics_dt: physics step, s, in (0, 0.001].
+        textures: keep the models' textures (False for a batch nobody renders: 1.4 MB a
+            member less, the same physics).
 
     Raises:
         ParamError: for a physics step out of range, solver time constants shorter than two
@@ -49,7 +51,7 @@ class BatchMujocoPlant:
             take; or :class:`ValueError` if the members' tyre kinds differ.
     """
 
-    def __init__(self, members: Sequence[Member], physics_dt: float) -> None:
+    def __init__(self, members: Sequence[Member], physics_dt: float, textures: bool = True) -> None:
         if not members:
             raise ValueError("a batch needs at least one member")
         kinds = {m.params.tire for m in members}
@@ -57,7 +59,7 @@ class BatchMujocoPlant:
             raise ValueError(f"one tyre kind per batch, got {sorted(kinds)}")
         self.physics_dt = physics_dt
         self.members = tuple(members)
-        self.worlds = w = Worlds(members, physics_dt)
+        self.worlds = w = Worlds(members, physics_dt, textures)
         self.models, self.datas = w.models, w.datas
         self.body_ids, self.qpos_adr, self.dof_adr = w.body_ids, w.qpos_adr, w.dof_adr
         self.tire = members[0].params.tire

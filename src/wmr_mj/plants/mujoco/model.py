@@ -221,16 +221,31 @@ def build_model(
     terrain: Terrain | None = None,
     params: MujocoParams | None = None,
     physics_dt: float = MAX_PHYSICS_DT,
+    textures: bool = True,
 ) -> mujoco.MjModel:
     """Compile :func:`build_spec` (defaults: the paper's robot on uniform ``mu = 1``).
+
+    Args:
+        robot: physical robot parameters (default the paper's).
+        terrain: friction field (default uniform ``mu = 1``).
+        params: solver settings (default :class:`MujocoParams`).
+        physics_dt: physics step, s.
+        textures: keep the sky and floor textures (1.4 MB a model); a model that is never
+            rendered (a member of a batch) leaves them out. Physics is the same either way.
 
     Returns:
         The compiled model.
 
     """
-    return build_spec(
+    spec = build_spec(
         robot or RobotParams(), terrain or Terrain(), params or MujocoParams(), physics_dt
-    ).compile()
+    )
+    if not textures:
+        for material in spec.materials:
+            material.textures = [""] * len(material.textures)
+        for texture in list(spec.textures):
+            spec.delete(texture)
+    return spec.compile()
 
 
 def yaw_inertia_about_com(model: mujoco.MjModel, data: mujoco.MjData) -> tuple[float, float]:

@@ -120,9 +120,6 @@ _B = np.array([15, 3, 2, 3, 15, 1, 2, 1, 10])  # q_c q_d
 _SIGN = np.array([1.0, -1.0, 1.0, 1.0, 1.0, -1.0, -1.0, 1.0, 1.0])
 _BASE = np.array([1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0])
 _COEF = np.array([-2.0, 2.0, 2.0, 2.0, -2.0, 2.0, 2.0, 2.0, -2.0])
-_ENTRIES = tuple(
-    zip(_A.tolist(), _B.tolist(), _SIGN.tolist(), _BASE.tolist(), _COEF.tolist(), strict=True)
-)
 
 
 def rotation(quat: tuple[Value, Value, Value, Value]) -> list[Value]:
@@ -131,8 +128,20 @@ def rotation(quat: tuple[Value, Value, Value, Value]) -> list[Value]:
         q = np.stack(quat)  # (4, B)
         p = (q[:, None, :] * q[None, :, :]).reshape(16, -1)
         return list(_BASE[:, None] + _COEF[:, None] * (p[_A] + _SIGN[:, None] * p[_B]))
-    p = [a * b for a in quat for b in quat]
-    return [base + coef * (p[a] + sign * p[b]) for a, b, sign, base, coef in _ENTRIES]
+    # The table's entries written out for floats (a loop over it costs 5 us, this 1): the
+    # same products and sums; "0.0 +" keeps a zero entry's sign as the table has it.
+    qw, qx, qy, qz = quat
+    return [
+        1.0 - 2.0 * (qy * qy + qz * qz),
+        0.0 + 2.0 * (qx * qy - qw * qz),
+        0.0 + 2.0 * (qx * qz + qw * qy),
+        0.0 + 2.0 * (qx * qy + qw * qz),
+        1.0 - 2.0 * (qx * qx + qz * qz),
+        0.0 + 2.0 * (qy * qz - qw * qx),
+        0.0 + 2.0 * (qx * qz - qw * qy),
+        0.0 + 2.0 * (qy * qz + qw * qx),
+        1.0 - 2.0 * (qx * qx + qy * qy),
+    ]
 
 
 def world_rate(r: list[Value], rate: tuple[Value, Value, Value]) -> list[Value]:
@@ -141,7 +150,11 @@ def world_rate(r: list[Value], rate: tuple[Value, Value, Value]) -> list[Value]:
         terms = np.stack(r).reshape(3, 3, -1) * np.stack(rate)[None, :, :]
         return list(terms[:, 0] + terms[:, 1] + terms[:, 2])
     wx, wy, wz = rate
-    return [(r[3 * i] * wx + r[3 * i + 1] * wy) + r[3 * i + 2] * wz for i in range(3)]
+    return [
+        (r[0] * wx + r[1] * wy) + r[2] * wz,
+        (r[3] * wx + r[4] * wy) + r[5] * wz,
+        (r[6] * wx + r[7] * wy) + r[8] * wz,
+    ]
 
 
 def body_state(

@@ -72,10 +72,12 @@ class Worlds:
         root_q, root_v, wheel_q, wheel_v, touch, force: column indices into them.
     """
 
-    def __init__(self, members: Sequence[Member], physics_dt: float) -> None:
+    def __init__(self, members: Sequence[Member], physics_dt: float, textures: bool = True) -> None:
         for member in members:
             check_member(member, physics_dt)
-        self.models = [build_model(m.robot, m.terrain, m.params, physics_dt) for m in members]
+        self.models = [
+            build_model(m.robot, m.terrain, m.params, physics_dt, textures) for m in members
+        ]
         self.datas = [mujoco.MjData(m) for m in self.models]
         m0 = self.models[0]
         self.body_ids = {name: m0.body(name).id for name in ("chassis", "wheel_L", "wheel_R")}
