@@ -172,18 +172,19 @@ def _run_group(
 ) -> list[Run]:
     dt = scenarios[0].plant.control_dt
     t_grid = np.arange(max(_periods(s) for s in scenarios)) * dt
-    refs = [
-        make_reference(s.reference).table(t_grid[: _periods(s)]) for s in scenarios
-    ]  # each (7 arrays of n_i)
     plant, single = build_group(scenarios)
     wall0 = time.perf_counter()
     if single is not None:
-        trace, reason, steps = _run_one(
-            scenarios[0], names[0], single, refs[0], progress, observers
-        )
+        ref = make_reference(scenarios[0].reference).table(t_grid)  # 7 arrays of n
+        trace, reason, steps = _run_one(scenarios[0], names[0], single, ref, progress, observers)
         traces, reasons, physics = [trace], [reason], [steps]
     else:
-        traces, reasons, physics = _run_many(scenarios, names, plant, refs, progress)
+        # every member's reference in one (7, N, B) block, a member at a time (no second copy)
+        R = np.full((7, len(t_grid), len(scenarios)), np.nan)
+        for i, s in enumerate(scenarios):
+            n = _periods(s)
+            R[:, :n, i] = np.array(make_reference(s.reference).table(t_grid[:n]))
+        traces, reasons, physics = _run_many(scenarios, names, plant, R, progress)
     wall = (time.perf_counter() - wall0) / len(scenarios)  # the batch's wall time, shared
     metrics = _metrics(scenarios, traces, reasons, physics, wall)
     return [
@@ -210,7 +211,12 @@ def _metrics(
     for i, (s, trace) in enumerate(zip(scenarios, traces, strict=True)):
         groups.setdefault((len(trace["t"]), *_settings(s)), []).append(i)
     out: list[dict[str, float | bool]] = [{} for _ in scenarios]
-    for (_, window, dt, limit, settling), idx in groups.items():
+    chunks = [
+        (key, idx[j : j + _METRIC_ROWS])
+        for key, idx in groups.items()
+        for j in range(0, len(idx), _METRIC_ROWS)
+    ]
+    for (_, window, dt, limit, settling), idx in chunks:
         stacked = {c: np.stack([traces[i][c] for i in idx]) for c in _METRIC_CHANNELS}
         got = metrics_mod.compute_batch(
             stacked,
@@ -226,6 +232,10 @@ def _metrics(
             out[i] = m
     return out
 
+
+_METRIC_ROWS = 16
+"""Members whose metric channels are stacked at once (a row's metrics do not depend on its
+block; a block of 16 bounds the copy at 16 traces' channels, not the batch's)."""
 
 _METRIC_CHANNELS = (
     "t", "x", "y", "x_r", "y_r", "e_theta", "tau_L", "tau_R",
@@ -333,18 +343,15 @@ def _run_many(
     scenarios: list[Scenario],
     names: list[str],
     plant: Any,
-    refs: Sequence[tuple[np.ndarray, ...]],
+    R: np.ndarray,
     progress: Progress | None,
 ) -> tuple[list[dict[str, np.ndarray]], list[str | None], list[int]]:
-    """B > 1 members on (B,) arrays."""
+    """B > 1 members on (B,) arrays; ``R`` their references, (7, periods, B)."""
     B = len(scenarios)
     dt = scenarios[0].plant.control_dt
     ns = np.array([_periods(s) for s in scenarios])
     N = int(ns.max())
     C = len(CHANNELS)
-    R = np.full((7, N, B), np.nan)
-    for i, cols in enumerate(refs):
-        R[:, : ns[i], i] = np.array(cols)
     subs: list[tuple[Any, np.ndarray | None]] = []
     for name in dict.fromkeys(names):
         chosen = np.array([i for i, nm in enumerate(names) if nm == name])
