@@ -2,7 +2,7 @@
 
 Run: ``python benchmarks/bench.py`` (a few minutes on two cores; ``--quick`` for one repeat
 and short runs). ``--repeats N`` (default 3; the best of N is reported), ``--json PATH``,
-``--only single,batch,fiala,curve,cores,memory``.
+``--only single,parts,batch,fiala,curve,cores,memory``.
 
 Every figure is a cost per robot-step (one physics step of one member) side by side with bare
 ``mj_step`` on the same model in the same process: the plant's model and settled state of
@@ -12,6 +12,8 @@ The loop's time is its ``wall_time_s`` metrics summed over the batch (the loop a
 build and settling excluded; they are printed apart), divided by members x physics steps.
 
 * **single**: ``simulate`` of ``dry_circle`` (20 s, 20,000 physics steps).
+* **parts**: where a lone ``dry_circle`` control period goes, each call of the loop timed
+  apart (measure, controller, truth, apply, advance, problem) beside bare ``mj_step``.
 * **batch**: ``simulate_batch`` of 64 members of ``dry_circle`` (each its own seed and start).
 * **fiala**: 64 members of ``wet_patch_fiala`` (Fiala tyre forces every physics step).
 * **curve**: batch sizes 1, 8, 32, 64, 256 of ``dry_circle``.
@@ -118,6 +120,64 @@ def side_by_side(name: str, count: int, duration: float, repeats: int) -> dict[s
     return out
 
 
+def parts(repeats: int, periods: int = 5000) -> dict[str, float]:
+    """Where a lone run's control period goes: each call the loop makes, us a period.
+
+    The plant and controller of ``dry_circle`` (its ``paper`` controller) driven the loop's
+    way for ``periods`` periods, each call timed apart; best of ``repeats``. ``bare`` is
+    ``mj_step(m, d, 2)`` of the same model from the same settled state.
+    """
+    from wmr_mj.control import registry
+    from wmr_mj.reference import make_reference
+    from wmr_mj.types import RefSample
+
+    s = wmr_mj.load_scenario("dry_circle")
+    dt, name = s.plant.control_dt, s.controller.kind
+    cols = [c.tolist() for c in make_reference(s.reference).table(np.arange(periods) * dt)]
+    best: dict[str, float] = {}
+    pc = time.perf_counter
+    for _ in range(repeats):
+        plant: Any = build_plant(s)
+        bare = mujoco.MjData(plant.model)
+        mujoco.mj_copyData(bare, plant.model, plant.data)
+        ctrl = registry.get(name).factory([s.controller.params[name]], [s.robot], dt)
+        got = dict.fromkeys(("measure", "controller", "truth", "apply", "advance", "problem"), 0.0)
+        for k in range(periods):
+            t0 = pc()
+            meas = plant.measure()
+            t1 = pc()
+            ref = RefSample(k * dt, *(c[k] for c in cols))
+            if k == 0:
+                ctrl.reset(meas, ref)
+            t2 = pc()
+            tau_L, tau_R = ctrl.step(meas, ref)
+            t3 = pc()
+            plant.truth()
+            t4 = pc()
+            plant.apply(tau_L, tau_R)
+            t5 = pc()
+            plant.advance(dt)
+            t6 = pc()
+            plant.problem()
+            t7 = pc()
+            spans = (t1 - t0, t3 - t2, t4 - t3, t5 - t4, t6 - t5, t7 - t6)
+            for key, span in zip(got, spans, strict=True):
+                got[key] += span
+        start = pc()
+        for _ in range(periods):
+            mujoco.mj_step(plant.model, bare, 2)
+        got["bare"] = pc() - start
+        for key, value in got.items():
+            best[key] = min(best.get(key, float("inf")), value / periods * 1e6)
+    print(
+        "  a lone dry_circle period, us: "
+        + ", ".join(f"{key} {value:.1f}" for key, value in best.items())
+        + f" (load {load_average()})",
+        flush=True,
+    )
+    return best
+
+
 def vm_hwm_kib() -> int:
     """This process's peak resident memory, KiB (``VmHWM``: unlike ``ru_maxrss`` it starts
     afresh at ``exec``, so a child does not inherit its parent's peak)."""
@@ -196,7 +256,7 @@ def main() -> None:
     parser.add_argument("--quick", action="store_true")
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--json")
-    parser.add_argument("--only", default="single,batch,fiala,curve,cores,memory")
+    parser.add_argument("--only", default="single,parts,batch,fiala,curve,cores,memory")
     parser.add_argument("--child", nargs=2, metavar=("MEMBERS", "DURATION"))
     args = parser.parse_args()
     if args.child:
@@ -209,6 +269,8 @@ def main() -> None:
     out: dict[str, Any] = {}
     if "single" in only:
         out["single"] = side_by_side("dry_circle", 1, 4.0 if args.quick else 20.0, repeats)
+    if "parts" in only:
+        out["parts"] = parts(repeats)
     if "batch" in only:
         out["batch"] = side_by_side("dry_circle", 64, short, repeats)
     if "fiala" in only:
