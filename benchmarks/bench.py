@@ -12,8 +12,9 @@ The loop's time is its ``wall_time_s`` metrics summed over the batch (the loop a
 build and settling excluded; they are printed apart), divided by members x physics steps.
 
 * **single**: ``simulate`` of ``dry_circle`` (20 s, 20,000 physics steps).
-* **parts**: where a lone ``dry_circle`` control period goes, each call of the loop timed
-  apart (measure, controller, truth, apply, advance, problem) beside bare ``mj_step``.
+* **parts**: where a control period of 1 and of 64 members of ``dry_circle`` goes, each call
+  of the loop timed apart (measure, controller, truth, apply, advance, problem) beside bare
+  ``mj_step`` of the same models.
 * **batch**: ``simulate_batch`` of 64 members of ``dry_circle`` (each its own seed and start).
 * **fiala**: 64 members of ``wet_patch_fiala`` (Fiala tyre forces every physics step).
 * **curve**: batch sizes 1, 8, 32, 64, 256 of ``dry_circle``.
@@ -120,33 +121,47 @@ def side_by_side(name: str, count: int, duration: float, repeats: int) -> dict[s
     return out
 
 
-def parts(repeats: int, periods: int = 5000) -> dict[str, float]:
-    """Where a lone run's control period goes: each call the loop makes, us a period.
+def parts(count: int, repeats: int, periods: int) -> dict[str, float]:
+    """Where a control period of ``count`` members of ``dry_circle`` goes, us a robot-step.
 
-    The plant and controller of ``dry_circle`` (its ``paper`` controller) driven the loop's
-    way for ``periods`` periods, each call timed apart; best of ``repeats``. ``bare`` is
-    ``mj_step(m, d, 2)`` of the same model from the same settled state.
+    The plant and the ``paper`` controller driven the loop's way for ``periods`` periods, each
+    call timed apart; best of ``repeats``. ``bare`` is ``mj_step(m, d, 2)`` of the same models
+    from the same settled states, member after member.
     """
     from wmr_mj.control import registry
+    from wmr_mj.plants import build_batch
     from wmr_mj.reference import make_reference
-    from wmr_mj.types import RefSample
+    from wmr_mj.types import BatchRef, RefSample
 
-    s = wmr_mj.load_scenario("dry_circle")
+    batch = members("dry_circle", count, periods * 0.002)
+    s = batch[0]
     dt, name = s.plant.control_dt, s.controller.kind
-    cols = [c.tolist() for c in make_reference(s.reference).table(np.arange(periods) * dt)]
+    table = make_reference(s.reference).table(np.arange(periods) * dt)
+    cols = [c.tolist() for c in table]
+    keys = ("measure", "controller", "truth", "apply", "advance", "problem")
     best: dict[str, float] = {}
     pc = time.perf_counter
     for _ in range(repeats):
-        plant: Any = build_plant(s)
-        bare = mujoco.MjData(plant.model)
-        mujoco.mj_copyData(bare, plant.model, plant.data)
-        ctrl = registry.get(name).factory([s.controller.params[name]], [s.robot], dt)
-        got = dict.fromkeys(("measure", "controller", "truth", "apply", "advance", "problem"), 0.0)
+        plant: Any = build_plant(s) if count == 1 else build_batch(batch)
+        models = [plant.model] if count == 1 else plant.models
+        datas = [plant.data] if count == 1 else plant.datas
+        bare = [mujoco.MjData(m) for m in models]
+        for m, d, b in zip(models, datas, bare, strict=True):
+            mujoco.mj_copyData(b, m, d)
+        ctrl = registry.get(name).factory(
+            [x.controller.params[name] for x in batch], [x.robot for x in batch], dt
+        )
+        active = np.ones(count, dtype=bool)
+        problem = plant.problem if count == 1 else plant.problems
+        got = dict.fromkeys(keys, 0.0)
         for k in range(periods):
+            if count == 1:
+                ref: Any = RefSample(k * dt, *(c[k] for c in cols))
+            else:
+                ref = BatchRef(k * dt, *(np.full(count, c[k]) for c in cols))
             t0 = pc()
             meas = plant.measure()
             t1 = pc()
-            ref = RefSample(k * dt, *(c[k] for c in cols))
             if k == 0:
                 ctrl.reset(meas, ref)
             t2 = pc()
@@ -156,22 +171,24 @@ def parts(repeats: int, periods: int = 5000) -> dict[str, float]:
             t4 = pc()
             plant.apply(tau_L, tau_R)
             t5 = pc()
-            plant.advance(dt)
+            plant.advance(dt) if count == 1 else plant.advance(dt, active)
             t6 = pc()
-            plant.problem()
+            problem()
             t7 = pc()
             spans = (t1 - t0, t3 - t2, t4 - t3, t5 - t4, t6 - t5, t7 - t6)
-            for key, span in zip(got, spans, strict=True):
+            for key, span in zip(keys, spans, strict=True):
                 got[key] += span
         start = pc()
         for _ in range(periods):
-            mujoco.mj_step(plant.model, bare, 2)
+            for m, d in zip(models, bare, strict=True):
+                mujoco.mj_step(m, d, 2)
         got["bare"] = pc() - start
         for key, value in got.items():
-            best[key] = min(best.get(key, float("inf")), value / periods * 1e6)
+            per_robot_step = value / (periods * count * 2) * 1e6
+            best[key] = min(best.get(key, float("inf")), per_robot_step)
     print(
-        "  a lone dry_circle period, us: "
-        + ", ".join(f"{key} {value:.1f}" for key, value in best.items())
+        f"  {count} x dry_circle, us a robot-step: "
+        + ", ".join(f"{key} {value:.2f}" for key, value in best.items())
         + f" (load {load_average()})",
         flush=True,
     )
@@ -270,7 +287,7 @@ def main() -> None:
     if "single" in only:
         out["single"] = side_by_side("dry_circle", 1, 4.0 if args.quick else 20.0, repeats)
     if "parts" in only:
-        out["parts"] = parts(repeats)
+        out["parts"] = {str(b): parts(b, repeats, 500 if args.quick else 2500) for b in (1, 64)}
     if "batch" in only:
         out["batch"] = side_by_side("dry_circle", 64, short, repeats)
     if "fiala" in only:
