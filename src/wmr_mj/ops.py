@@ -5,8 +5,9 @@ Python float (a batch of one: numpy on size-1 arrays costs a microsecond an oper
 laws' plain arithmetic on floats a few tens of nanoseconds) or a float64 array with a
 leading batch axis. ``+ - * /`` are IEEE-exact in both. The functions here pick ``math`` for
 floats and numpy for arrays only where the two agree bit for bit on this platform
-(``sin``, ``cos``, ``sqrt``, ``floor``, ``fmod``: checked by ``tests/test_ops.py``); where
-they do not (``exp``, ``tanh``, ``arctan2``, ``hypot``), floats go through numpy too.
+(``sin``, ``cos``, ``sqrt``, ``floor``, ``fmod``, ``atan``, float ``%``: checked by
+``tests/test_ops.py``); where they do not (``exp``, ``tanh``, ``arctan2``, ``hypot``), floats
+go through numpy too.
 Selections are written as the comparisons they stand for, so NaN passes the same way.
 """
 
@@ -139,8 +140,8 @@ def arctan2(y: Value, x: Value) -> Value:
 
 
 def arctan(x: Value) -> Value:
-    """``atan(x)``, rad: numpy's for both."""
-    return np.arctan(x) if isinstance(x, np.ndarray) else float(np.arctan(x))
+    """``atan(x)``, rad (libm's agrees with numpy's here: ``tests/test_ops.py``)."""
+    return np.arctan(x) if isinstance(x, np.ndarray) else math.atan(x)
 
 
 def hypot(x: Value, y: Value) -> Value:
