@@ -26,10 +26,10 @@ def _bits(a: object, b: object) -> bool:
 
 
 def test_rotation_on_floats_has_the_bits_of_the_table_on_arrays() -> None:
-    batch = np.array(rotation(tuple(Q.T)))  # (9, B)
+    batch = rotation(Q.T.copy())  # (9, B)
     for i, q in enumerate(Q.tolist()):
         assert _bits(rotation(tuple(q)), batch[:, i]), i
-    rates = np.array(world_rate(list(batch), tuple(W.T)))
+    rates = world_rate(batch, W.T.copy())
     for i, (q, w) in enumerate(zip(Q.tolist(), W.tolist(), strict=True)):
         assert _bits(world_rate(rotation(tuple(q)), tuple(w)), rates[:, i]), i
 
@@ -74,7 +74,7 @@ def test_per_wheel_laws_on_floats_match_the_batch_columns() -> None:
     n = 50
     q, w = Q[:n].T.copy(), W[:n].T.copy()
     vel = RNG.normal(size=(2, n))
-    batch = body_state(tuple(RNG.normal(size=(3, n))), tuple(q), tuple(vel), tuple(w), 0.2)
+    batch = body_state(RNG.normal(size=(3, n)), q, vel, w, 0.2)
     c, s = np.cos(np.arange(n)), np.sin(np.arange(n))
     along, across = batch.hub_velocity(c, s, SIDES)
     hx, hy = batch.hubs(SIDES)

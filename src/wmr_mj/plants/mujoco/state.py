@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -122,12 +123,15 @@ _BASE = np.array([1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0])
 _COEF = np.array([-2.0, 2.0, 2.0, 2.0, -2.0, 2.0, 2.0, 2.0, -2.0])
 
 
-def rotation(quat: tuple[Value, Value, Value, Value]) -> list[Value]:
-    """The nine entries (row-major) of the rotation world-from-body of a unit quaternion."""
-    if isinstance(quat[0], np.ndarray):
-        q = np.stack(quat)  # (4, B)
-        p = (q[:, None, :] * q[None, :, :]).reshape(16, -1)
-        return list(_BASE[:, None] + _COEF[:, None] * (p[_A] + _SIGN[:, None] * p[_B]))
+def rotation(quat: Any) -> Any:
+    """The nine entries (row-major) of the rotation world-from-body of a unit quaternion.
+
+    ``quat`` is ``(w, x, y, z)`` as floats (a list of nine floats back) or as a (4, B) array
+    (a (9, B) array back).
+    """
+    if isinstance(quat, np.ndarray):
+        p = (quat[:, None, :] * quat[None, :, :]).reshape(16, -1)
+        return _BASE[:, None] + _COEF[:, None] * (p[_A] + _SIGN[:, None] * p[_B])
     # The table's entries written out for floats (a loop over it costs 5 us, this 1): the
     # same products and sums; "0.0 +" keeps a zero entry's sign as the table has it.
     qw, qx, qy, qz = quat
@@ -144,11 +148,14 @@ def rotation(quat: tuple[Value, Value, Value, Value]) -> list[Value]:
     ]
 
 
-def world_rate(r: list[Value], rate: tuple[Value, Value, Value]) -> list[Value]:
-    """``R w``: the body-frame angular velocity ``rate`` (rad/s) in the world frame."""
-    if isinstance(r[0], np.ndarray):
-        terms = np.stack(r).reshape(3, 3, -1) * np.stack(rate)[None, :, :]
-        return list(terms[:, 0] + terms[:, 1] + terms[:, 2])
+def world_rate(r: Any, rate: Any) -> Any:
+    """``R w``: the body-frame angular velocity ``rate`` (rad/s) in the world frame.
+
+    ``r`` as :func:`rotation` gives it; ``rate`` three floats or a (3, B) array.
+    """
+    if isinstance(r, np.ndarray):
+        terms = r.reshape(3, 3, -1) * rate[None, :, :]
+        return terms[:, 0] + terms[:, 1] + terms[:, 2]
     wx, wy, wz = rate
     return [
         (r[0] * wx + r[1] * wy) + r[2] * wz,
@@ -157,20 +164,15 @@ def world_rate(r: list[Value], rate: tuple[Value, Value, Value]) -> list[Value]:
     ]
 
 
-def body_state(
-    pos: tuple[Value, Value, Value],
-    quat: tuple[Value, Value, Value, Value],
-    vel: tuple[Value, Value],
-    rate: tuple[Value, Value, Value],
-    b: Value,
-) -> BodyState:
-    """The chassis state from its free joint (floats for one robot, (B,) arrays for B).
+def body_state(pos: Any, quat: Any, vel: Any, rate: Any, b: Value) -> BodyState:
+    """The chassis state from its free joint: floats for one robot, rows of (n, B) for B.
 
     Args:
         pos: ``qpos`` position ``(x, y, z)``, m.
-        quat: ``qpos`` unit quaternion ``(w, x, y, z)``.
+        quat: ``qpos`` unit quaternion ``(w, x, y, z)`` (four floats or a (4, B) array).
         vel: ``qvel`` world linear velocity ``(vx, vy)``, m/s.
-        rate: ``qvel`` body-frame angular velocity, rad/s (MuJoCo's free-joint convention).
+        rate: ``qvel`` body-frame angular velocity, rad/s (MuJoCo's free-joint convention;
+            three floats or a (3, B) array).
         b: half track, m.
     """
     r = rotation(quat)
@@ -186,9 +188,7 @@ def batch_body_state(root_q: np.ndarray, root_v: np.ndarray, b: np.ndarray) -> B
     """B members' chassis state from their free joints' ``qpos`` (B, 7) and ``qvel`` (B, 6)."""
     q = root_q.T.copy()  # (7, B): rows are contiguous, and the input gets overwritten
     v = root_v.T.copy()
-    return body_state(
-        (q[0], q[1], q[2]), (q[3], q[4], q[5], q[6]), (v[0], v[1]), (v[3], v[4], v[5]), b
-    )
+    return body_state(q[0:3], q[3:7], v[0:2], v[3:6], b)
 
 
 def wheel_slip(surface: Value, v_x: Value, guard: float) -> Value:
