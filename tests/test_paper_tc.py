@@ -85,6 +85,52 @@ def test_spin_must_persist_for_spin_confirm_before_it_counts():
     assert g.spinning[0] and g.cap[0] == pytest.approx(0.8 * 2.0)
 
 
+def test_spin_while_skidding_sets_no_cap_but_keeps_the_cap_in_force():
+    # A wheel that spins while the body skids sideways is sliding because the cornering
+    # force takes the friction budget: the torque it carried (0.3 N m here) measures nothing
+    # about the longitudinal limit, so the cap is not lowered from it; a cap found before
+    # the skid stays in force and recovers as usual; out of a skid the same spin caps.
+    g = guard(backoff=0.8, hold_time=0.0, cap_recovery=5.0)
+    settle_torque(g, 0, 0.3)
+    assert not g.observe(0, 1.0, 0.5, True)  # spinning while skidding: not trusted ...
+    assert g.spinning[0] and g.cap[0] == 4.0  # ... and not capped
+    assert g.limit(0, 3.5) == 3.5
+    for _ in range(10):
+        g.observe(0, 1.0, 0.5, True)  # still spinning, still skidding
+    assert g.cap[0] == 4.0
+    g.observe(0, 1.0, 1.0, False)  # grips again
+    settle_torque(g, 0, 2.5)
+    assert not g.observe(0, 1.0, 0.5, False)  # a spin on its own: a traction measurement
+    assert g.cap[0] == pytest.approx(0.8 * 2.5)
+    g.observe(0, 1.0, 1.0, True)  # grips, the body skids: the cap recovers, never jumps
+    assert g.cap[0] == pytest.approx(0.8 * 2.5 + 5.0 * DT)
+    settle_torque(g, 0, 0.3)
+    g.observe(0, 1.0, 0.5, True)  # a spin while skidding: held where it was, not lowered
+    assert g.cap[0] == pytest.approx(0.8 * 2.5 + 5.0 * DT)
+    # the switch restores the old rule: the skid's spin caps at 0.8 of 0.3 N m
+    old = guard(backoff=0.8, skid_lowers_cap=True)
+    settle_torque(old, 0, 0.3)
+    old.observe(0, 1.0, 0.5, True)
+    assert old.cap[0] == pytest.approx(0.8 * 0.3)
+
+
+def test_skid_reaches_the_guard_from_the_controller():
+    # In closed loop the controller hands the guard its skid test: wheels spinning while
+    # the body skids (u/v = 0.21) are distrusted but not capped.
+    c = controller(PaperTCParams(spin_confirm=0.0))
+    ref = RefSample(0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0)
+    c.reset(_meas(5.0, 5.0, 0.95), ref)
+    settle_torque(c.feedback.guard, 0, 1.0)
+    skid_spin = Measurement(0.0, 0.0, 0.0, 0.0, 0.95, 0.2, 0.0, 0.0, 0.0, 10.0, 10.0)
+    c.feedback.feedback_slip(0.5, 0.5, skid_spin)
+    assert c.feedback.guard.spinning[0] and c.feedback.guard.cap[0] == RobotParams().torque_limit
+    spin = Measurement(0.0, 0.0, 0.0, 0.0, 0.95, 0.0, 0.0, 0.0, 0.0, 10.0, 10.0)
+    c.reset(_meas(5.0, 5.0, 0.95), ref)
+    settle_torque(c.feedback.guard, 0, 1.0)
+    c.feedback.feedback_slip(0.5, 0.5, spin)
+    assert c.feedback.guard.cap[0] == pytest.approx(0.8 * 1.0)
+
+
 def test_lateral_skid_distrusts_both_wheels():
     c = controller(PaperTCParams(hold_time=0.0, blend_rate=1e9))
     ref = RefSample(0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0)
@@ -159,11 +205,13 @@ def test_guard_on_a_batch_matches_each_member_alone():
         v_wheel = rng.uniform(-1.0, 2.0, 2)
         v_ground = v_wheel * rng.uniform(0.4, 1.1, 2)
         tau = rng.uniform(-4.0, 4.0, 2)
+        skid = rng.uniform(size=2) < 0.3
         for wheel in (0, 1):
-            got = both.observe(wheel, v_wheel, v_ground)
+            got = both.observe(wheel, v_wheel, v_ground, skid)
             lim = both.limit(wheel, tau)
             for i, g in enumerate(alone):
-                assert got[i] == g.observe(wheel, float(v_wheel[i]), float(v_ground[i]))
+                alone_got = g.observe(wheel, float(v_wheel[i]), float(v_ground[i]), bool(skid[i]))
+                assert got[i] == alone_got
                 assert lim[i] == g.limit(wheel, float(tau[i]))
                 assert both.cap[wheel][i] == g.cap[wheel]
 

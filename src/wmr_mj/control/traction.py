@@ -24,7 +24,13 @@ is meant to work (moderate slip) and stops it from feeding a spin:
    While the body skids sideways (lateral skid angle beyond ``skid_threshold``) neither
    wheel is trusted: the friction budget is spent on cornering, and compensating
    longitudinal slip would take more of it. Trust changes move the slip the feedback uses
-   at ``blend_rate``, never in a jump. The threshold 0.15 lies past the force peak of
+   at ``blend_rate`` (0.5 /s), never in a jump. A blend is itself a signal the velocity
+   loop acts on: moving ``s`` at ``ds/dt`` shifts the fed-back speed ``(1 - s) v_wheel`` as
+   an acceleration of ``v_wheel ds/dt`` the body never had. At 0.5 /s that is 0.5-1 m/s^2
+   at the scenarios' 1-2 m/s, the order of the traction a slick patch gives (0.4 m/s^2 on
+   ``icy_patch``'s ice); at the former 2 /s it was 2-4 m/s^2, and on ``icy_patch`` two
+   members of 16 lost 3 cm to it (+4.0 mm [0.4, 11] against ``uncompensated``; +0.2 mm
+   [0.0, 0.4] at 0.5 /s). The threshold 0.15 lies past the force peak of
    typical tyre curves (slip 0.1-0.15; under Coulomb contact any slip beyond about 1 % is
    already sliding): beyond it more wheel speed buys no more traction. With 0.3, a wheel
    of ``figure_eight_wet`` sat at 0.17 slip, trusted, and the compensation drove it to 0.8.
@@ -36,6 +42,20 @@ is meant to work (moderate slip) and stops it from feeding a spin:
    found to lie below it); the cap is held while the wheel spins and then relaxes toward
    the actuator limit at ``cap_recovery`` N m/s. The observer is fed the capped torque, so
    it does not mistake the cap for a disturbance to cancel.
+   **A spin that begins while the body skids sets no cap** (``skid_lowers_cap = false``):
+   the cap in force is kept, held while the wheel spins and recovered after, but not
+   lowered. The rule: a spin's onset measures the longitudinal traction limit only when
+   the drive torque is what broke the contact loose. In a lateral skid the contact already
+   slides, sideways, because the cornering force has taken the friction budget; any torque
+   then turns into wheel slip (on ``wet_patch`` the wheels spin at 0.2-0.5 N m), so the
+   torque the wheel carried says nothing about what the ground gives once the skid ends.
+   With the old rule (a cap at 0.8 of that torque, recovering at 5 N m/s) ``paper_tc`` left
+   the patch held to about 1.8 N m where ``uncompensated`` used 2.9 N m, and lost
+   +36 mm [20, 60] on ``wet_patch``. The skid gate of 2. already makes the feedback the
+   encoders' during the skid, as ``uncompensated``'s; with this rule the torque is
+   ``uncompensated``'s too, up to the cap found before the skid. A cap found outside a skid
+   still holds during one: on Magic Formula tyres, whose grip falls past the peak, that
+   bound is what keeps a sliding wheel from sliding further.
 """
 
 from __future__ import annotations
@@ -68,6 +88,8 @@ class PaperTCParams(PaperParams):
         backoff: torque cap at spin onset as a fraction of the torque then applied, in (0, 1].
         cap_recovery: rate at which the cap returns to the actuator limit, N m/s.
         cap_min: the cap never goes below this, N m.
+        skid_lowers_cap: whether a spin that begins while the body skids lowers the cap
+            (false: it does not, see the module docstring; true: the former rule).
     """
 
     slip_bound: float = 0.5
@@ -76,11 +98,12 @@ class PaperTCParams(PaperParams):
     spin_threshold: float = 0.15
     spin_confirm: float = 0.01
     skid_threshold: float = 0.05
-    blend_rate: float = 2.0
+    blend_rate: float = 0.5
     hold_time: float = 0.3
     backoff: float = 0.8
     cap_recovery: float = 5.0
     cap_min: float = 0.1
+    skid_lowers_cap: bool = False
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -96,6 +119,12 @@ class PaperTCParams(PaperParams):
         require(0 < self.backoff <= 1, "backoff", "a number in (0, 1]", self.backoff)
         require(self.cap_recovery > 0, "cap_recovery", "a number > 0 (N m/s)", self.cap_recovery)
         require(self.cap_min >= 0, "cap_min", "a number >= 0 (N m)", self.cap_min)
+        require(
+            isinstance(self.skid_lowers_cap, bool),
+            "skid_lowers_cap",
+            "true or false",
+            self.skid_lowers_cap,
+        )
 
 
 class TractionGuard:
@@ -132,6 +161,7 @@ class TractionGuard:
         self._recover = each("cap_recovery") * dt
         cap_min = each("cap_min")
         self._cap_min = ops.where(cap_min < limit, cap_min, limit)  # min(cap_min, limit)
+        self._skid_lowers = each("skid_lowers_cap")
         self._limit = limit
         self._min_speed = min_speed
         self.reset()
@@ -144,8 +174,12 @@ class TractionGuard:
         self.cap: list[Value] = [self._limit, self._limit]
         self.mean_tau: list[Value] = [0.0, 0.0]  # 50 ms average of |applied torque|, N m
 
-    def observe(self, wheel: int, v_wheel: Value, v_ground: Value) -> Value:
+    def observe(
+        self, wheel: int, v_wheel: Value, v_ground: Value, skidding: Value = False
+    ) -> Value:
         """Update wheel ``wheel`` (0 left, 1 right) from its surface and ground speeds (m/s).
+
+        ``skidding``: whether the body skids sideways now (bool or (B,) bool).
 
         Returns:
             Whether the wheel's slip estimate may be trusted now (bool or (B,) bool).
@@ -163,7 +197,10 @@ class TractionGuard:
         onset = self._backoff * self.mean_tau[wheel]
         lowered = ops.where(onset < cap, onset, cap)  # min(cap, onset)
         lowered = ops.where(lowered > self._cap_min, lowered, self._cap_min)  # max(cap_min, .)
-        cap = ops.where(spin & ops.logical_not(self.spinning[wheel]), lowered, cap)
+        # a spin's onset is a traction measurement only while the body does not skid
+        measured = ops.logical_not(skidding) | self._skid_lowers
+        onset_now = spin & ops.logical_not(self.spinning[wheel]) & measured
+        cap = ops.where(onset_now, lowered, cap)
         self.spinning[wheel] = spin
         since = ops.where(spin, 0, self.since[wheel] + 1)
         self.since[wheel] = since
@@ -220,10 +257,10 @@ class TractionControl:
         v_fwd = meas.xdot * c + meas.ydot * s
         u = -meas.xdot * s + meas.ydot * c
         bw = b * meas.yaw_rate
-        trust_L = self.guard.observe(0, r * meas.psi_L, v_fwd - bw)
-        trust_R = self.guard.observe(1, r * meas.psi_R, v_fwd + bw)
         speed = ops.absolute(v_fwd)
         skidding = ops.absolute(u) > self._skid_threshold * ops.where(speed < 0.1, 0.1, speed)
+        trust_L = self.guard.observe(0, r * meas.psi_L, v_fwd - bw, skidding)
+        trust_R = self.guard.observe(1, r * meas.psi_R, v_fwd + bw, skidding)
         calm = ops.logical_not(skidding)
         use_L = self._blend(0, ops.where(trust_L & calm, s_L, 0.0))
         use_R = self._blend(1, ops.where(trust_R & calm, s_R, 0.0))
