@@ -177,3 +177,32 @@ def test_whole_periods_on_patchy_ground_are_exactly_single_steps_with_mu_below_t
     counts = plant.counts
     assert counts["whole"] > 50 and counts["single"] > 5, counts  # measured 138 and 37
     assert (counts["rolled_back"] > 0) == (caution == 0.0), counts
+
+
+@pytest.mark.parametrize("caution", [3.0, 0.0])
+def test_the_lone_float_plant_is_its_batch_of_one_bit_for_bit_on_patchy_ground(
+    caution: float,
+) -> None:
+    # MujocoPlant steps a Coulomb member on floats: its own copy of the period logic (whole
+    # periods, rollbacks at patch edges, single steps). Caution 0 forces rollbacks.
+    m = members("coulomb")[1]
+    lone = MujocoPlant(m.robot, m.terrain, m.params, 1e-3, m.initial)
+    batch = BatchMujocoPlant([m], 1e-3)
+    lone.caution = batch.caution = caution
+    settled = dict(batch.counts)  # the batch counts its settling too
+    one = np.ones(1, dtype=bool)
+    for k in range(PERIODS):
+        tau_L, tau_R = torques(k, np.array([1]))
+        lone.apply(float(tau_L[0]), float(tau_R[0]))
+        batch.apply(tau_L, tau_R)
+        lone.advance(DT)
+        batch.advance(DT, one)
+        got, want = lone.truth(), batch.truth()
+        for f in BatchTruth.__slots__:  # type: ignore[attr-defined]
+            assert same(np.asarray(getattr(got, f), dtype=float), getattr(want, f)[0]), (k, f)
+        meas, ref = lone.measure(), batch.measure()
+        for f in BatchMeasurement.__slots__[1:]:  # type: ignore[attr-defined]
+            assert same(np.asarray(getattr(meas, f)), getattr(ref, f)[0]), (k, f)
+    since = {key: batch.counts[key] - settled[key] for key in settled}
+    assert lone.counts == since, (lone.counts, since)
+    assert (lone.counts["rolled_back"] > 0) == (caution == 0.0), lone.counts

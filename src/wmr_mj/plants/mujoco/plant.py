@@ -90,7 +90,7 @@ class MujocoPlant:
         self._steps = 0
         self._cmd = (0.0, 0.0)
         self._bad: str | None = None
-        self._moved = math.inf
+        self._moved = float(b.stepper.moved[0])  # from settling, as the batch has it
         self._stale = True
         self._q: list[float] = []
         self._v: list[float] = []

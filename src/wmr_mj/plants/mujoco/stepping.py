@@ -43,6 +43,8 @@ class PeriodStepper:
             rollbacks).
         counts: periods taken whole, whole but rolled back, and step by step (diagnostics).
         patchy: whether any member's ground has patches.
+        moved: each member's largest hub displacement a physics step in its last period, (B,)
+            m (inf before the first): what the next period's headroom is weighed against.
     """
 
     def __init__(
@@ -64,7 +66,7 @@ class PeriodStepper:
         self._fz = np.zeros((n, 2))
         self.counts = {"whole": 0, "rolled_back": 0, "single": 0}
         self.caution = 3.0
-        self._moved = np.full(n, math.inf)  # hub displacement a step in the last period, m
+        self.moved = np.full(n, math.inf)
 
     def hubs_now(self) -> tuple[np.ndarray, np.ndarray]:
         """Floor points below the hubs from the last gathered ``qpos``, (B, 2) each, m."""
@@ -112,7 +114,7 @@ class PeriodStepper:
         if patchy:
             end_x, end_y = self.hubs_now()
             moved = np.hypot(end_x - start_x, end_y - start_y).max(axis=1) / n
-            self._moved[ids] = moved[ids]
+            self.moved[ids] = moved[ids]
 
     def _chunk_coulomb(
         self,
@@ -130,7 +132,7 @@ class PeriodStepper:
             # headroom well beyond the last period's travel (checked afterwards from the hub
             # histories, rolled back and redone step by step if a hub did get that far).
             hx, hy = self.hubs_now()
-            room = fr.headroom(hx, hy).min(axis=1) > self.caution * (k * self._moved + 1e-4)
+            room = fr.headroom(hx, hy).min(axis=1) > self.caution * (k * self.moved + 1e-4)
             fast = members & (fr.uniform | room)
             fast_ids = np.flatnonzero(fast).tolist()
             slow_ids = np.flatnonzero(members & ~fast).tolist()
