@@ -30,24 +30,35 @@ def is_array(x: object) -> bool:
     return isinstance(x, np.ndarray)
 
 
+_ND = np.ndarray
+# Each function below first asks ``type(x) is float`` (25 ns) and only then ``isinstance(x,
+# np.ndarray)`` (70-110 ns here): a lone run makes some 120 of these calls a control period.
+
+
 def cos(x: Value) -> Value:
     """``cos(x)``, x in rad."""
-    return np.cos(x) if isinstance(x, np.ndarray) else math.cos(x)
+    if type(x) is float or not isinstance(x, _ND):
+        return math.cos(x)
+    return np.cos(x)
 
 
 def sin(x: Value) -> Value:
     """``sin(x)``, x in rad."""
-    return np.sin(x) if isinstance(x, np.ndarray) else math.sin(x)
+    if type(x) is float or not isinstance(x, _ND):
+        return math.sin(x)
+    return np.sin(x)
 
 
 def sqrt(x: Value) -> Value:
     """``sqrt(x)`` (correctly rounded in both)."""
-    return np.sqrt(x) if isinstance(x, np.ndarray) else math.sqrt(x)
+    if type(x) is float or not isinstance(x, _ND):
+        return math.sqrt(x)
+    return np.sqrt(x)
 
 
 def floor(x: Value) -> Value:
     """``floor(x)`` as a float (``floor(-0.0)`` is ``-0.0``, as numpy has it)."""
-    if isinstance(x, np.ndarray):
+    if isinstance(x, _ND):
         return np.floor(x)
     r = float(math.floor(x))
     return math.copysign(r, x) if r == 0.0 else r
@@ -55,41 +66,49 @@ def floor(x: Value) -> Value:
 
 def exp(x: Value) -> Value:
     """``exp(x)``: numpy's for both (libm's differs in the last bit for some x)."""
-    return np.exp(x) if isinstance(x, np.ndarray) else float(np.exp(x))
+    return np.exp(x) if isinstance(x, _ND) else float(np.exp(x))
 
 
 def tanh(x: Value) -> Value:
     """``tanh(x)``: numpy's for both (libm's differs in the last bit for some x)."""
-    return np.tanh(x) if isinstance(x, np.ndarray) else float(np.tanh(x))
+    return np.tanh(x) if isinstance(x, _ND) else float(np.tanh(x))
 
 
 def absolute(x: Value) -> Value:
     """``|x|``."""
-    return np.abs(x) if isinstance(x, np.ndarray) else abs(x)
+    if type(x) is float or not isinstance(x, _ND):
+        return abs(x)
+    return np.abs(x)
 
 
 def isfinite(x: Value) -> Value:
     """Whether ``x`` is finite (bool or bool array)."""
-    return np.isfinite(x) if isinstance(x, np.ndarray) else math.isfinite(x)
+    if type(x) is float or not isinstance(x, _ND):
+        return math.isfinite(x)
+    return np.isfinite(x)
 
 
 def where(cond: Value, a: Value, b: Value) -> Value:
     """``a`` where ``cond`` holds, else ``b`` (both evaluated; for a scalar ``cond``, a pick)."""
-    if isinstance(cond, np.ndarray):
-        return np.where(cond, a, b)
-    return a if cond else b
+    if type(cond) is bool or not isinstance(cond, _ND):
+        return a if cond else b
+    return np.where(cond, a, b)
 
 
 def clip(x: Value, lo: Value, hi: Value) -> Value:
     """``hi if x > hi else (lo if x < lo else x)``: NaN passes through."""
-    if isinstance(x, np.ndarray) or isinstance(lo, np.ndarray) or isinstance(hi, np.ndarray):
+    if type(x) is float and type(lo) is float and type(hi) is float:
+        return hi if x > hi else (lo if x < lo else x)
+    if isinstance(x, _ND) or isinstance(lo, _ND) or isinstance(hi, _ND):
         return np.where(x > hi, hi, np.where(x < lo, lo, x))
     return hi if x > hi else (lo if x < lo else x)
 
 
 def div(a: Value, b: Value) -> Value:
     """``a / b`` with IEEE results (inf, NaN) for ``b == 0`` instead of an exception."""
-    if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
+    if (type(a) is not float or type(b) is not float) and (
+        isinstance(a, _ND) or isinstance(b, _ND)
+    ):
         with np.errstate(divide="ignore", invalid="ignore"):
             return np.divide(a, b)
     if b == 0.0:
@@ -105,7 +124,7 @@ def remainder_2pi(x: Value) -> Value:
     For arrays from ``fmod`` (exact) shifted by 2 pi where it lies beyond pi (exact by
     Sterbenz's lemma), which equals ``math.remainder`` except at an exact tie.
     """
-    if not isinstance(x, np.ndarray):
+    if not isinstance(x, _ND):
         return math.remainder(x, TWO_PI)
     r = np.fmod(x, TWO_PI)
     return np.where(r > math.pi, r - TWO_PI, np.where(r < -math.pi, r + TWO_PI, r))
@@ -114,7 +133,7 @@ def remainder_2pi(x: Value) -> Value:
 def wrap_angle(angle: Value) -> Value:
     """Wrap an angle (rad) to (-pi, pi]; ``-pi`` maps to ``pi``."""
     wrapped = remainder_2pi(angle)
-    if isinstance(wrapped, np.ndarray):
+    if isinstance(wrapped, _ND):
         return np.where(wrapped <= -math.pi, wrapped + TWO_PI, wrapped)
     if wrapped <= -math.pi:
         wrapped += TWO_PI
@@ -127,38 +146,46 @@ def angle_step(new: Value, old: Value) -> Value:
     Python's float ``%`` and ``np.mod`` are the same algorithm (``fmod``, then one exact
     correction toward the divisor's sign), so floats take the fast one.
     """
-    if isinstance(new, np.ndarray) or isinstance(old, np.ndarray):
+    if (type(new) is not float or type(old) is not float) and (
+        isinstance(new, _ND) or isinstance(old, _ND)
+    ):
         return np.mod(new - old + math.pi, TWO_PI) - math.pi
     return (new - old + math.pi) % TWO_PI - math.pi
 
 
 def arctan2(y: Value, x: Value) -> Value:
     """``atan2(y, x)``, rad: numpy's for both."""
-    if isinstance(y, np.ndarray) or isinstance(x, np.ndarray):
+    if isinstance(y, _ND) or isinstance(x, _ND):
         return np.arctan2(y, x)
     return float(np.arctan2(y, x))
 
 
 def arctan(x: Value) -> Value:
     """``atan(x)``, rad (libm's agrees with numpy's here: ``tests/test_ops.py``)."""
-    return np.arctan(x) if isinstance(x, np.ndarray) else math.atan(x)
+    if type(x) is float or not isinstance(x, _ND):
+        return math.atan(x)
+    return np.arctan(x)
 
 
 def hypot(x: Value, y: Value) -> Value:
     """``sqrt(x^2 + y^2)`` without overflow: numpy's for both (libm's differs in the last bit)."""
-    if isinstance(x, np.ndarray) or isinstance(y, np.ndarray):
+    if isinstance(x, _ND) or isinstance(y, _ND):
         return np.hypot(x, y)
     return float(np.hypot(x, y))
 
 
 def any_true(x: Value) -> bool:
     """Whether any member's ``x`` holds (lets a law skip a correction no member needs)."""
-    return bool(x.any()) if isinstance(x, np.ndarray) else bool(x)
+    if type(x) is bool:
+        return x
+    return bool(x.any()) if isinstance(x, _ND) else bool(x)
 
 
 def logical_not(x: Value) -> Value:
     """``not x`` for a bool or a bool array."""
-    return np.logical_not(x) if isinstance(x, np.ndarray) else not x
+    if type(x) is bool:
+        return not x
+    return np.logical_not(x) if isinstance(x, _ND) else not x
 
 
 def gather(values: Sequence[Any]) -> Value:
