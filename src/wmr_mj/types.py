@@ -1,6 +1,9 @@
 """Data passed between the parts of the loop, and the plant and controller protocols.
 
-Robot parameters, poses, measurements, truth and reference samples.
+Robot parameters, poses, measurements, truth and reference samples. The three records a
+lone run builds every control period (:class:`Measurement`, :class:`Truth`,
+:class:`RefSample`) are named tuples: as immutable as a frozen dataclass and built in 0.5 us
+instead of 3-6 us (a frozen dataclass sets each field through ``object.__setattr__``).
 
 Conventions (see ``docs`` and the paper notes): world frame x, y in metres, heading
 ``theta`` in radians counter-clockwise from +x; the robot's forward axis is its body +x,
@@ -12,7 +15,7 @@ used only inside :mod:`wmr_mj.kinematics`.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Protocol
+from typing import Any, NamedTuple, Protocol
 
 import numpy as np
 
@@ -54,8 +57,7 @@ class Pose:
     theta: float = 0.0
 
 
-@dataclass(frozen=True, slots=True)
-class Measurement:
+class Measurement(NamedTuple):
     """What a controller may read, at time ``t`` (s).
 
     Attributes:
@@ -80,8 +82,7 @@ class Measurement:
     psi_R: float
 
 
-@dataclass(frozen=True, slots=True)
-class Truth:
+class Truth(NamedTuple):
     """Ground truth for the trace only; a controller never sees it.
 
     Attributes:
@@ -123,8 +124,7 @@ class Truth:
     slip_angle_R: float = 0.0
 
 
-@dataclass(frozen=True, slots=True)
-class RefSample:
+class RefSample(NamedTuple):
     """The reference of eq. (8) at time ``t``: pose, velocities and their time derivatives.
 
     Attributes:
