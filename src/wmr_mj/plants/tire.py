@@ -70,7 +70,7 @@ def slip_ratio(v_roll: Array, v_x: Array, guard: float = 0.0) -> np.ndarray:
     return np.where(ok, (v_roll - v_x) / _safe(den, ok), 0.0)[()]
 
 
-def slip_angle(v_y: Array, v_x: Array, guard: float = 1e-2) -> np.ndarray:
+def slip_angle(v_y: Array, v_x: Array, guard: float = 1e-2) -> ops.Value:
     """Slip angle ``atan(V_y / max(|V_x|, guard))``, rad.
 
     Args:
@@ -83,9 +83,11 @@ def slip_angle(v_y: Array, v_x: Array, guard: float = 1e-2) -> np.ndarray:
         The slip angle in (-pi/2, pi/2).
 
     """
+    if type(v_y) is float and type(v_x) is float:  # one wheel of the lone plant
+        return math.atan(ops.div(v_y, max(abs(v_x), guard)))
     if isinstance(v_y, np.ndarray) or isinstance(v_x, np.ndarray):
         return np.arctan(np.asarray(v_y, dtype=float) / np.maximum(np.abs(v_x), guard))
-    # one wheel on floats (the single plant): the same bits as an element of an array
+    # one wheel on other scalars: the same bits as an element of an array
     return ops.arctan(ops.div(float(v_y), max(abs(float(v_x)), guard)))
 
 

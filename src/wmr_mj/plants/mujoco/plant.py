@@ -225,30 +225,16 @@ class MujocoPlant:
         else:
             mu_L, mu_R = self.friction.mu[0].tolist()
         # The sensor gives the wheel's force on the floor; the floor's on the wheel is minus it.
-        sd = self.data.sensordata
-        xL, xR, yL, yR = (-float(sd[i]) for i in self._force)
-        return Truth(
-            x=body.x,
-            y=body.y,
-            theta=theta,
-            v=body.vx * c + body.vy * s,
-            omega=body.oz,
-            skid_u=-body.vx * s + body.vy * c,
-            slip_L=slip_L,
-            slip_R=slip_R,
-            mu_L=mu_L,
-            mu_R=mu_R,
-            normal_L=self._normal[0],
-            normal_R=self._normal[1],
-            contact_L=self._hit[0],
-            contact_R=self._hit[1],
-            Fx_L=xL * c + yL * s,
-            Fx_R=xR * c + yR * s,
-            Fy_L=yL * c - xL * s,
-            Fy_R=yR * c - xR * s,
-            slip_angle_L=float(slip_angle(V_yL, V_xL, SLIP_GUARD)),
-            slip_angle_R=float(slip_angle(V_yR, V_xR, SLIP_GUARD)),
-        )
+        sd = self.data.sensordata.tolist()
+        f = self._force
+        xL, xR, yL, yR = -sd[f[0]], -sd[f[1]], -sd[f[2]], -sd[f[3]]
+        return Truth(  # positional, in the field order (keywords cost a microsecond more)
+            body.x, body.y, theta, body.vx * c + body.vy * s, body.oz,
+            -body.vx * s + body.vy * c, slip_L, slip_R, mu_L, mu_R,
+            self._normal[0], self._normal[1], self._hit[0], self._hit[1],
+            xL * c + yL * s, xR * c + yR * s, yL * c - xL * s, yR * c - xR * s,
+            slip_angle(V_yL, V_xL, SLIP_GUARD), slip_angle(V_yR, V_xR, SLIP_GUARD),
+        )  # fmt: skip
 
     def problem(self) -> str | None:
         """Why the run should stop (bad command, non-finite state, MuJoCo warning), or None."""
