@@ -86,26 +86,52 @@ class BatchMujocoPlant:
         self._steps = np.zeros(n, dtype=np.int64)
         self._theta = np.zeros(n)
         self._yaw = np.zeros(n)
-        for i, member in enumerate(members):
-            self._place(i, member)
+        self._settle()
 
     # ---------------------------------------------------------------- setup
 
-    def _place(self, i: int, member: Member) -> None:
-        m, d, initial, w = self.models[i], self.datas[i], member.initial, self.worlds
+    def _settle(self) -> None:
+        """Place every member, let it settle at rest, then restart its clock at its pose.
+
+        All members settle together (a tyre model's forces are computed for the batch each
+        step; settling members one at a time cost B times that): each member's own data
+        sees the same operations in the same order as it would alone.
+        """
+        w, everyone = self.worlds, np.ones(self.size, dtype=bool)
+        pristine = [self._place(i, member) for i, member in enumerate(self.members)]
+        self.stepper.resample(everyone)
+        steps = [round(m.params.settle_time / self.physics_dt) for m in self.members]
+        for n in sorted(set(steps) - {0}):
+            self.stepper.run(n, np.array([k == n for k in steps]))
+        for i, member in enumerate(self.members):
+            self._restore_pose(i, member)
+        w.gather(range(self.size))
+        self._yaw = np.array(w.body().yaw, dtype=float)
+        self.stepper.resample(everyone)
+        for m, d, ring in zip(self.models, self.datas, pristine, strict=True):
+            mujoco.mj_forward(m, d)
+            # The clock restarts at 0: empty the sensor histories so the ring starts over too.
+            d.history[:] = ring
+        w.gather(range(self.size))
+        self.stepper.normal = w.S[:, w.touch].copy()
+        self.stepper.hit = self.stepper.normal > 0.0
+        self._steps[:] = 0
+
+    def _place(self, i: int, member: Member) -> np.ndarray:
+        """Put member ``i`` at its initial pose, wheels on the floor; its empty history ring."""
+        m, d, initial = self.models[i], self.datas[i], member.initial
         q, a = d.qpos, self.qpos_adr["root"]
         mujoco.mj_resetData(m, d)
         pristine = d.history.copy()  # an empty ring, its newest entry the last
         half = 0.5 * initial.theta
         q[a : a + 7] = [initial.x, initial.y, member.robot.r, math.cos(half), 0, 0, math.sin(half)]
         mujoco.mj_forward(m, d)
-        only = np.zeros(self.size, dtype=bool)
-        only[i] = True
-        self.stepper.resample(only)
-        n = round(member.params.settle_time / self.physics_dt)
-        if n:
-            self.stepper.run(n, only)
-        # Keep the settled height and tilt; restore x, y and heading exactly; zero the rest.
+        return pristine
+
+    def _restore_pose(self, i: int, member: Member) -> None:
+        """Keep member ``i``'s settled height and tilt; restore x, y, heading; zero the rest."""
+        m, d, initial, w = self.models[i], self.datas[i], member.initial, self.worlds
+        q, a = d.qpos, self.qpos_adr["root"]
         qw, qx, qy, qz = q[a + 3 : a + 7].tolist()
         yaw = math.atan2(2 * (qw * qz + qx * qy), 1 - 2 * (qy * qy + qz * qz))
         half = 0.5 * (initial.theta - yaw)
@@ -124,16 +150,6 @@ class BatchMujocoPlant:
         d.time = 0.0
         mujoco.mj_forward(m, d)
         self._theta[i] = initial.theta
-        w.gather([i])
-        self._yaw[i] = w.body().yaw[i]
-        self.stepper.resample(only)
-        mujoco.mj_forward(m, d)
-        # The clock restarts at 0: empty the sensor histories so the ring starts over too.
-        d.history[:] = pristine
-        w.gather([i])
-        self.stepper.normal[i] = w.S[i, w.touch]
-        self.stepper.hit[i] = self.stepper.normal[i] > 0.0
-        self._steps[i] = 0
 
     # ---------------------------------------------------------------- BatchPlant protocol
 
