@@ -206,3 +206,28 @@ def test_the_lone_float_plant_is_its_batch_of_one_bit_for_bit_on_patchy_ground(
     since = {key: batch.counts[key] - settled[key] for key in settled}
     assert lone.counts == since, (lone.counts, since)
     assert (lone.counts["rolled_back"] > 0) == (caution == 0.0), lone.counts
+
+
+def test_a_batch_settles_its_members_together(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Building B tyre members takes one settling's tyre steps, not B of them (each step's
+    forces are computed for the whole batch), and members with other settle times settle
+    for their own time."""
+    from wmr_mj.plants.mujoco.contact import TireContact
+
+    calls: list[int] = []
+    step = TireContact.step
+
+    def counted(self: TireContact, *args: object, **kwargs: object) -> object:
+        calls.append(1)
+        return step(self, *args, **kwargs)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(TireContact, "step", counted)
+    one = members("fiala")
+    short = Member(
+        one[0].robot, one[0].terrain, MujocoParams(tire="fiala", settle_time=0.1), Pose()
+    )
+    plant = BatchMujocoPlant([*one, short], 0.001)
+    settle = round(MujocoParams().settle_time / 0.001)
+    assert len(calls) == settle + round(0.1 / 0.001)  # a run for each settle time
+    alone = BatchMujocoPlant([short], 0.001)
+    assert np.array_equal(alone.datas[0].qpos, plant.datas[len(one)].qpos)
