@@ -11,10 +11,14 @@ from ...ops import Value
 
 
 def _smaller(a: Value, b: Value) -> Value:
+    if type(a) is float and type(b) is float:  # the pick ops.where makes, a call less
+        return b if b < a else a
     return ops.where(b < a, b, a)
 
 
 def _larger(a: Value, b: Value) -> Value:
+    if type(a) is float and type(b) is float:
+        return b if a < b else a
     return ops.where(a < b, b, a)
 
 

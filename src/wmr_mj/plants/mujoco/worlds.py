@@ -193,8 +193,9 @@ class Worlds:
         h = self._hist[i]
         newest = int(h[self._h_cursor])
         t_L, t_R = self._t_L, self._t_R
+        ring_L, ring_R = h[t_L : t_L + HISTORY].tolist(), h[t_R : t_R + HISTORY].tolist()
         pos = [(newest + j) % HISTORY for j in range(1 - k, 1)]
-        return [(float(h[t_L + p]), float(h[t_R + p])) for p in pos]
+        return [(ring_L[p], ring_R[p]) for p in pos]
 
     def torques(self) -> np.ndarray:
         """Every member's motor commands, (B, 2) N m."""
