@@ -20,8 +20,12 @@ R = TypeVar("R")
 
 __all__ = ["CHUNK", "Engine", "LocalEngine", "chunks"]
 
-CHUNK = 8
-"""Members of one scenario and one controller per unit of work (default of ``--chunk``)."""
+CHUNK = 32
+"""Members of one scenario and one controller per unit of work (default of ``--chunk``).
+
+A batch pays a fixed cost a control period for each numpy operation of its laws: 8 members
+cost as much a member as a lone run (7x bare ``mj_step``), 32 members 3x (docs/performance.md);
+16 members of ``wet_patch`` took 32 s in chunks of 8 and 21 s in one chunk."""
 
 
 class Engine(Protocol):
