@@ -175,6 +175,12 @@ class SlipEstimator:
             self._max_step = rate_limit * dt if rate_limit > 0.0 else math.inf
         self.s_L: Value = 0.0
         self.s_R: Value = 0.0
+        self._guard = {
+            "min_speed": self._min_speed,
+            "bound": self._bound,
+            "alpha": self._alpha,
+            "max_step": self._max_step,
+        }
 
     def reset(self, s_L: Value = 0.0, s_R: Value = 0.0) -> None:
         """Set the estimates (dimensionless)."""
@@ -201,12 +207,6 @@ class SlipEstimator:
                 pick = self._printed
                 raw_L, raw_R = np.where(pick, p_L, raw_L), np.where(pick, p_R, raw_R)
                 den_L, den_R = np.where(pick, v_L * c, den_L), np.where(pick, v_R * c, den_R)
-        kw = {
-            "min_speed": self._min_speed,
-            "bound": self._bound,
-            "alpha": self._alpha,
-            "max_step": self._max_step,
-        }
-        self.s_L = guarded_step(self.s_L, raw_L, den_L, **kw)
-        self.s_R = guarded_step(self.s_R, raw_R, den_R, **kw)
+        self.s_L = guarded_step(self.s_L, raw_L, den_L, **self._guard)
+        self.s_R = guarded_step(self.s_R, raw_R, den_R, **self._guard)
         return self.s_L, self.s_R
