@@ -63,14 +63,18 @@ class FrictionSampler:
         self._c2[members] = 0.0
         self.mu[members] = np.nan
 
-    def stayed(self, hx: np.ndarray, hy: np.ndarray, member: int) -> bool:
-        """Whether all of a member's hub points ``(hx, hy)`` (n, 2) lay within the clearance.
+    def stayed(self, hx: np.ndarray, hy: np.ndarray, members: list[int]) -> np.ndarray:
+        """Whether each member's hub points ``(hx, hy)`` (n, k, 2) all lay within its clearance.
 
         The points come from MuJoCo's own hub positions, which may differ from the plant's
         in the last bit: a relative margin of 1e-9 keeps the answer on the safe side.
+
+        Returns:
+            (n,) bool, one a member of ``members``.
         """
-        d2 = (hx - self._sx[member]) ** 2 + (hy - self._sy[member]) ** 2
-        return bool((d2 < self._c2[member] * (1.0 - 1e-9)).all())
+        sx, sy, c2 = self._sx[members], self._sy[members], self._c2[members]
+        d2 = (hx - sx[:, None, :]) ** 2 + (hy - sy[:, None, :]) ** 2
+        return np.all(d2 < c2[:, None, :] * (1.0 - 1e-9), axis=(1, 2))
 
     def headroom(self, hx: np.ndarray, hy: np.ndarray) -> np.ndarray:
         """Distance each hub can still move before a resample, (B, 2) m (negative: past it)."""

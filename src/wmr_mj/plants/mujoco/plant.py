@@ -281,8 +281,8 @@ class MujocoPlant:
             mujoco.mj_step(m, d, k)
             if self._patchy:
                 w.gather_history([0])
-                px, py = w.hub_history(0, w.last_steps(k)[0])
-                if not fr.stayed(px, py, 0):
+                px, py = w.hub_history([0], w.last_steps(k))
+                if not fr.stayed(px, py, [0])[0]:
                     w.restore(0)
                     whole = False
                     self.counts["rolled_back"] += 1

@@ -146,15 +146,15 @@ class PeriodStepper:
         order = w.last_steps(k)
         if patchy:
             rolled = 0
-            for i in fast_ids:
-                if uniform[i]:
-                    continue
-                px, py = w.hub_history(i, order[i])
-                if not fr.stayed(px, py, i):
-                    w.restore(i)
-                    fast[i] = False
-                    slow_ids.append(i)
-                    rolled += 1
+            check = [i for i in fast_ids if not uniform[i]]
+            if check:
+                px, py = w.hub_history(check, order[check])
+                for i, ok in zip(check, fr.stayed(px, py, check).tolist(), strict=True):
+                    if not ok:
+                        w.restore(i)
+                        fast[i] = False
+                        slow_ids.append(i)
+                        rolled += 1
             self.counts["rolled_back"] += rolled
             self.counts["whole"] += len(fast_ids) - rolled
             self.counts["single"] += len(slow_ids)

@@ -173,10 +173,15 @@ class Worlds:
         rows = np.arange(len(order))[:, None, None]
         return self.H[rows, self._h_touch[None, :, None] + order[:, None, :]]
 
-    def hub_history(self, i: int, order: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Member ``i``'s hub positions ``(x, y)`` at ring positions ``order`` (k,): (k, 2) m."""
-        cols = self._h_hub[None, :] + 3 * order[:, None]
-        return self.H[i, cols], self.H[i, cols + 1]
+    def hub_history(self, ids: list[int], order: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Members' ``ids`` hub positions ``(x, y)`` at ring positions ``order`` (n, k), m.
+
+        Returns:
+            ``(x, y)``, (n, k, 2) each.
+        """
+        cols = self._h_hub[None, None, :] + 3 * order[:, :, None]
+        rows = np.array(ids)[:, None, None]
+        return self.H[rows, cols], self.H[rows, cols + 1]
 
     def set_torques(self, i: int, tau: np.ndarray) -> None:
         """Write member ``i``'s motor commands ``(tau_L, tau_R)``, N m."""
