@@ -165,11 +165,10 @@ class MujocoPlant:
             self.batch.advance(dt, _ONE)
             return
         n = self.batch.substeps(dt)
-        self._body()  # the wheel speeds now, as floats
-        v, ctrl = self._v, self.data.ctrl
         self._stale = True
+        v, ctrl = self.data.qvel, self.data.ctrl  # read anew: the data may have been edited
         for side in (0, 1):
-            psi = v[self._wv[side]]
+            psi = float(v[self._wv[side]])
             ctrl[self._acts[side]] = torque_speed_limit(
                 self._cmd[side], psi, self._limit, self._psi0
             )
