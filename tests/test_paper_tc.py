@@ -9,6 +9,7 @@ import pytest
 
 import wmr_mj
 from wmr_mj.control.traction import PaperTCParams, TractionGuard, paper_tc
+from wmr_mj.experiments.grid import point_overrides
 from wmr_mj.types import Measurement, RefSample, RobotParams
 
 DT = 0.002
@@ -112,6 +113,55 @@ def test_spin_while_skidding_sets_no_cap_but_keeps_the_cap_in_force():
     settle_torque(old, 0, 0.3)
     old.observe(0, 1.0, 0.5, True)
     assert old.cap[0] == pytest.approx(0.8 * 0.3)
+
+
+def test_traction_control_reads_only_what_the_sensors_measure():
+    # The policy judges grip from encoders, pose and rates: never from the ground's
+    # friction, a normal load or the true slip. The Measurement type has no such field, and
+    # the controller reads no attribute beyond it.
+    fields = {
+        "t",
+        "x",
+        "y",
+        "theta",
+        "xdot",
+        "ydot",
+        "yaw_rate",
+        "phi_L",
+        "phi_R",
+        "psi_L",
+        "psi_R",
+    }
+    assert set(Measurement._fields) == fields
+
+    class Recording:
+        def __init__(self, meas):
+            self._meas, self.read = meas, set()
+
+        def __getattr__(self, name):
+            self.read.add(name)
+            return getattr(self._meas, name)
+
+    c = controller(PaperTCParams(spin_confirm=0.0))
+    ref = RefSample(0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0)
+    c.reset(_meas(5.0, 5.0, 0.95), ref)
+    for psi in (5.0, 10.0, 5.0, 5.0):  # rolling, spinning, gripping
+        m = Recording(_meas(psi, psi, 0.5))
+        c.step(m, ref)
+        assert m.read <= fields, m.read - fields
+
+
+def test_on_thinner_ice_the_safeguards_cost_nothing_the_compensation_does():
+    # icy_patch with its ice at mu 0.02 (x0.5) is where paper_tc stays worse than
+    # uncompensated (+3.1 mm [2.9, 3.4] over 16 members). With the same trust gate and cap
+    # but A(0) fed back (compensate_slip = false) it tracks exactly as uncompensated: no cap
+    # binds there. What costs is the compensation of the first 0.1 s of the skid, before the
+    # skid angle reaches skid_threshold (docs/paper-tc.md).
+    ov = point_overrides("icy_patch", {}, {"terrain.patches[0].mu": 0.02})
+    s = wmr_mj.load_scenario("icy_patch", ov)
+    unc = wmr_mj.simulate(s, "uncompensated").metrics["rms_position_error_m"]
+    off = wmr_mj.load_scenario("icy_patch", {**ov, "controller.paper_tc.compensate_slip": False})
+    assert wmr_mj.simulate(off, "paper_tc").metrics["rms_position_error_m"] == unc
 
 
 def test_skid_reaches_the_guard_from_the_controller():
