@@ -31,8 +31,8 @@ def is_array(x: object) -> bool:
 
 
 _ND = np.ndarray
-# Each function below first asks ``type(x) is float`` (25 ns) and only then ``isinstance(x,
-# np.ndarray)`` (70-110 ns here): a lone run makes some 120 of these calls a control period.
+# The functions a lone run calls most first ask ``type(x) is float`` (25 ns) and only then
+# ``isinstance(x, np.ndarray)`` (70-110 ns here): some 120 such calls a control period.
 
 
 def cos(x: Value) -> Value:

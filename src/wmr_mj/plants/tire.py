@@ -83,12 +83,12 @@ def slip_angle(v_y: Array, v_x: Array, guard: float = 1e-2) -> ops.Value:
         The slip angle in (-pi/2, pi/2).
 
     """
-    if type(v_y) is float and type(v_x) is float:  # one wheel of the lone plant
-        return math.atan(ops.div(v_y, max(abs(v_x), guard)))
-    if isinstance(v_y, np.ndarray) or isinstance(v_x, np.ndarray):
-        return np.arctan(np.asarray(v_y, dtype=float) / np.maximum(np.abs(v_x), guard))
-    # one wheel on other scalars: the same bits as an element of an array
-    return ops.arctan(ops.div(float(v_y), max(abs(float(v_x)), guard)))
+    if type(v_y) is not float or type(v_x) is not float:  # floats: the lone plant, at once
+        if isinstance(v_y, np.ndarray) or isinstance(v_x, np.ndarray):
+            return np.arctan(np.asarray(v_y, dtype=float) / np.maximum(np.abs(v_x), guard))
+        v_y, v_x = float(v_y), float(v_x)
+    # one wheel on floats: the same bits as an element of an array (ops.arctan is math.atan)
+    return math.atan(ops.div(v_y, max(abs(v_x), guard)))
 
 
 def relax(u: Array, v_slip: Array, v_ref: Array, sigma: Array, dt: float) -> np.ndarray:
