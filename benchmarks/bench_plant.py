@@ -12,7 +12,9 @@ robot-step (one member, one physics step) and as a ratio to bare stepping of the
 * **friction patches** 0 / 100 / 10,000 (circles and rects scattered over 100 m x 100 m,
   strips apart): plant construction time and the per-step cost of a single robot;
 * **one world or threads**: 64 robots in one ``MjModel`` (no collisions between them) against
-  64 models, and two threads each stepping half of 64 models against one thread.
+  64 models, and two threads each stepping half of 64 models against one thread;
+* **bits**: whether a member of one world of 2, 4 or 64 robots (all at the origin, touching
+  only the floor) ends bit for bit where it ends alone under the same random torques.
 
 Each timing is the best of ``--repeats`` runs of process CPU time (wall time for the threads),
 the configurations taking turns run by run, so that load from other processes on a shared
@@ -120,9 +122,11 @@ def batch_sizes(periods: int, repeats: int, sizes: list[int]) -> None:
         for n in sizes:
             plant = BatchMujocoPlant(members(n, tire), PHYSICS_DT)
             runs[f"bare {n}"] = bare(plant, periods)
-            runs[f"plant {n}"] = loop(
-                lambda n=n, tire=tire: BatchMujocoPlant(members(n, tire), PHYSICS_DT), periods
-            )
+
+            def build(n: int = n, tire: str = tire) -> BatchMujocoPlant:
+                return BatchMujocoPlant(members(n, tire), PHYSICS_DT)
+
+            runs[f"plant {n}"] = loop(build, periods)
         times = best(runs, repeats)
         for n in sizes:
             steps = periods * SUB * n
@@ -143,9 +147,11 @@ def patch_counts(periods: int, repeats: int) -> None:
         plant = BatchMujocoPlant(members(1, "coulomb", terrain), PHYSICS_DT)
         setup[n] = clock() - start
         runs[f"bare {n}"] = bare(plant, periods)
-        runs[f"plant {n}"] = loop(
-            lambda t=terrain: BatchMujocoPlant(members(1, "coulomb", t), PHYSICS_DT), periods
-        )
+
+        def build(t: Terrain = terrain) -> BatchMujocoPlant:
+            return BatchMujocoPlant(members(1, "coulomb", t), PHYSICS_DT)
+
+        runs[f"plant {n}"] = loop(build, periods)
     times = best(runs, repeats)
     steps = periods * SUB
     base = times["plant 0"]
@@ -222,12 +228,52 @@ def world_and_threads(periods: int, repeats: int) -> None:
         print(f"  {name:9s}: {t / steps * 1e6:6.2f} us/robot-step, x{t / times['separate']:4.2f}")
 
 
+def world_bits(steps: int) -> None:
+    """Members of one world (copies at the origin, no contacts between them) against alone."""
+    xml = build_spec(RobotParams(), Terrain(0.9), MujocoParams(), PHYSICS_DT).to_xml()
+    alone = mujoco.MjModel.from_xml_string(xml)
+    rng = np.random.default_rng(0)
+    torques = rng.uniform(-2.0, 3.0, size=(steps, 64, 2))
+    mus = rng.uniform(0.05, 1.0, size=(steps, 64, 2))
+
+    def drive(model: mujoco.MjModel, n: int, first: int, friction: bool) -> np.ndarray:
+        d = mujoco.MjData(model)
+        for k in range(steps):
+            d.ctrl[:] = torques[k, first : first + n].ravel()
+            if friction:  # pairs in member order, two a member
+                model.pair_friction[:, :2] = mus[k, first : first + n].reshape(-1, 1)
+            mujoco.mj_step(model, d)
+        return d.qpos.reshape(n, -1)
+
+    for friction in (False, True):
+        what = "random torques and pair friction" if friction else "random torques"
+        print(f"One world against each member alone, {steps} steps of {what}:")
+        lone = np.array([drive(alone, 1, i, friction)[0] for i in range(4)])
+        for n in (2, 4, 64):
+            spec = mujoco.MjSpec.from_string(xml)
+            for i in range(1, n):
+                spec.worldbody.add_frame().attach_body(
+                    mujoco.MjSpec.from_string(xml).body("chassis"), f"r{i}_", ""
+                )
+            world = spec.compile()
+            world.stat.meaninertia = alone.stat.meaninertia  # the solver's scale, as alone
+            world.opt.jacobian = (
+                mujoco.mjtJacobian.mjJAC_DENSE
+            )  # as alone: auto is sparse at 60 dofs
+            q = drive(world, n, 0, friction)[:4]
+            same = [bool(np.array_equal(a, b)) for a, b in zip(q, lone, strict=False)]
+            dq = np.abs(q - lone[: len(q)]).max()
+            print(
+                f"  world of {n:2d}: members 0-{len(q) - 1} equal alone {same}, max |dq| {dq:.1e}"
+            )
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=0.5, help="simulated time per run, s")
     parser.add_argument("--repeats", type=int, default=7, help="runs per timing (best kept)")
     parser.add_argument("--quick", action="store_true", help="1 repeat, 0.1 s, B = 1 and 8")
-    parser.add_argument("--only", choices=["batch", "patches", "world"], help="one section")
+    parser.add_argument("--only", choices=["batch", "patches", "world", "bits"], help="one section")
     args = parser.parse_args()
     if args.quick:
         args.seconds, args.repeats = 0.1, 1
@@ -240,6 +286,8 @@ def main() -> None:
         patch_counts(periods, args.repeats)
     if args.only in (None, "world"):
         world_and_threads(periods, args.repeats)
+    if args.only in (None, "bits"):
+        world_bits(periods * SUB * 8)
 
 
 if __name__ == "__main__":

@@ -22,6 +22,7 @@ import os
 import tempfile
 import time
 from pathlib import Path
+from typing import Any
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
@@ -66,7 +67,7 @@ def bare_step_s(scenario) -> float:
 
     from wmr_mj.sim import build_plant
 
-    plant = build_plant(scenario)
+    plant: Any = build_plant(scenario)  # a MuJoCo plant: its model and data
     m, d = plant.model, mujoco.MjData(plant.model)
     d.qpos[:] = plant.data.qpos
     best = math.inf
