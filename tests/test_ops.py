@@ -29,6 +29,7 @@ UNARY = {
     "exp": lambda x: ops.exp(x / 10),
     "tanh": ops.tanh,
     "arctan": ops.arctan,
+    "tan": lambda x: ops.tan(x / 20),
     "absolute": ops.absolute,
     "wrap_angle": ops.wrap_angle,
     "remainder_2pi": ops.remainder_2pi,
@@ -38,6 +39,11 @@ BINARY = {
     "hypot": ops.hypot,
     "angle_step": ops.angle_step,
     "div": ops.div,
+    "maximum": ops.maximum,
+    "minimum": ops.minimum,
+    "maximum of zeros": lambda x, y: ops.maximum(x * 0.0, -(y * 0.0)),
+    "minimum of zeros": lambda x, y: ops.minimum(x * 0.0, -(y * 0.0)),
+    "copysign": ops.copysign,
     "clip": lambda x, y: ops.clip(x, -abs(y) if isinstance(y, float) else -np.abs(y), 5.0),
     "where": lambda x, y: ops.where(x > y, x, y),
 }
@@ -98,3 +104,9 @@ def test_gather_gives_a_float_for_one_member_and_an_array_for_more() -> None:
     np.testing.assert_array_equal(ops.gather([1, 2]), [1.0, 2.0])
     assert ops.gather([True, False]).dtype == bool
     assert ops.gather([False, False]) is False  # a switch off for the whole batch
+
+
+def test_maximum_and_minimum_pass_nan_and_ties_as_numpy_does() -> None:
+    for a, b in ((math.nan, 1.0), (1.0, math.nan), (-0.0, 0.0), (0.0, -0.0), (2.0, 2.0)):
+        for f, g in ((ops.maximum, np.maximum), (ops.minimum, np.minimum)):
+            assert _same(np.array(f(a, b)), g(np.array([a]), np.array([b]))[0]), (f, a, b)

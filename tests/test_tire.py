@@ -251,3 +251,58 @@ def test_the_hold_puts_a_sliding_slip_on_the_peak(model: str) -> None:
         for m, a, expected in ((0.04, 0.3, 1.031), (0.9, 1.2, 1.951)):
             r = util(0.0, a, m)
             assert util(0.0, math.atan(math.tan(a) / r), m) == pytest.approx(expected, abs=1e-3)
+
+
+def _bits_equal(a: object, b: object) -> bool:
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    return bool(np.array_equal(a, b, equal_nan=True)) and bool(
+        np.array_equal(np.signbit(a), np.signbit(b))
+    )
+
+
+def test_every_law_on_floats_gives_an_array_elements_bits() -> None:
+    # A lone run evaluates the tyre laws on Python floats, a batch on arrays: a member's
+    # numbers must not depend on which (tests/test_batch.py checks whole runs).
+    rng = np.random.default_rng(3)
+    n = 400
+    kappa = np.concatenate([rng.uniform(-1, 1, n - 4), [0.0, -0.0, 1.0, -1.0]])
+    alpha = np.concatenate([rng.uniform(-1.4, 1.4, n - 4), [0.0, -0.0, 0.3, -0.3]])
+    fz = np.where(rng.random(n) < 0.1, 0.0, rng.uniform(0, 40, n))
+    mu = np.where(rng.random(n) < 0.1, 0.0, rng.uniform(0.02, 1.2, n))
+    rho = rng.uniform(1.0, 3.0, n)
+    v = rng.normal(0, 2, (3, n))
+    peak = tire.mf_peak_args(1.65, 0.5, 1.3, -0.35)
+    peak_f = (float(peak[0]), float(peak[1]))
+    laws = {
+        "slip_ratio": (lambda a, b, *_: tire.slip_ratio(a, b, 0.01), (v[0], v[1])),
+        "relax": (lambda u, s, r, *_: tire.relax(u, s, r, 0.05, 1e-3), (v[0], v[1], v[2])),
+        "fiala_pure": (tire.fiala_pure, (v[0] * 30, fz * mu)),
+        "fiala": (lambda k, a, f, m: tire.fiala(k, a, f, m, 12.0, 9.0), (kappa, alpha, fz, mu)),
+        "fiala_utilisation": (
+            lambda k, a, m: tire.fiala_utilisation(k, a, m, 12.0, 9.0),
+            (kappa, alpha, mu),
+        ),
+        "fiala_hold": (tire.fiala_hold, (kappa, alpha, rho)),
+        "mf_pure": (lambda s, d: tire.mf_pure(s, 8.0, 1.65, d, 0.5), (kappa, fz)),
+        "magic_formula": (
+            lambda k, a, f, m: tire.magic_formula(
+                k, a, f, m, 12.0, 9.0, 1.65, 0.5, 1.3, -0.35, peak_f
+            ),
+            (kappa, alpha, fz, mu),
+        ),
+        "mf_utilisation": (
+            lambda k, a, m: tire.mf_utilisation(k, a, m, 12.0, 9.0, 1.65, 0.5, 1.3, -0.35, peak_f),
+            (kappa, alpha, mu),
+        ),
+        "mf_hold": (tire.mf_hold, (kappa, alpha, rho)),
+    }
+    for name, (law, args) in laws.items():
+        with np.errstate(all="ignore"):
+            whole = law(*args)
+        for i in range(n):
+            one = law(*(float(a[i]) for a in args))
+            parts = one if isinstance(one, tuple) else (one,)
+            columns = whole if isinstance(whole, tuple) else (whole,)
+            for part, column in zip(parts, columns, strict=True):
+                assert type(part) is float, (name, type(part))
+                assert _bits_equal(part, column[i]), (name, i, part, column[i])

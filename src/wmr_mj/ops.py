@@ -5,7 +5,7 @@ Python float (a batch of one: numpy on size-1 arrays costs a microsecond an oper
 laws' plain arithmetic on floats a few tens of nanoseconds) or a float64 array with a
 leading batch axis. ``+ - * /`` are IEEE-exact in both. The functions here pick ``math`` for
 floats and numpy for arrays only where the two agree bit for bit on this platform
-(``sin``, ``cos``, ``sqrt``, ``floor``, ``fmod``, ``atan``, float ``%``: checked by
+(``sin``, ``cos``, ``tan``, ``sqrt``, ``floor``, ``fmod``, ``atan``, float ``%``: checked by
 ``tests/test_ops.py``); where they do not (``exp``, ``tanh``, ``arctan2``, ``hypot``), floats
 go through numpy too.
 Selections are written as the comparisons they stand for, so NaN passes the same way.
@@ -165,6 +165,39 @@ def arctan(x: Value) -> Value:
     if type(x) is float or not isinstance(x, _ND):
         return math.atan(x)
     return np.arctan(x)
+
+
+def tan(x: Value) -> Value:
+    """``tan(x)`` (libm's agrees with numpy's here: ``tests/test_ops.py``)."""
+    if type(x) is float or not isinstance(x, _ND):
+        return math.tan(x)
+    return np.tan(x)
+
+
+def maximum(a: Value, b: Value) -> Value:
+    """The larger of ``a`` and ``b``, as ``np.maximum`` picks (``b`` on a tie, NaN wins)."""
+    if type(a) is float and type(b) is float:
+        return a if (a > b or a != a) else b
+    return np.maximum(a, b)
+
+
+def minimum(a: Value, b: Value) -> Value:
+    """The smaller of ``a`` and ``b``, as ``np.minimum`` picks (``b`` on a tie, NaN wins)."""
+    if type(a) is float and type(b) is float:
+        return a if (a < b or a != a) else b
+    return np.minimum(a, b)
+
+
+def copysign(a: Value, b: Value) -> Value:
+    """``|a|`` with the sign of ``b``."""
+    if type(a) is float and type(b) is float:
+        return math.copysign(a, b)
+    return np.copysign(a, b)
+
+
+def scalar(x: Value) -> Value:
+    """A 0-d array as its scalar (what numpy's laws return for scalar input); else ``x``."""
+    return x[()] if isinstance(x, _ND) else x
 
 
 def hypot(x: Value, y: Value) -> Value:

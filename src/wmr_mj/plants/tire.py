@@ -3,7 +3,10 @@
 Plain functions of slip, normal load and friction coefficient, so they can be tested as
 mathematics; the MuJoCo plant evaluates them every physics step over a whole batch.
 Every law takes
-scalars or numpy arrays (broadcast together) and returns numpy values of their shape.
+scalars or numpy arrays (broadcast together) and returns numpy values of their shape; given
+Python floats only, it computes on floats (one wheel of a lone run, a few microseconds instead
+of one a numpy operation) and returns floats, with the bits an array's element would have
+(``wmr_mj.ops`` picks libm or numpy where they agree, ``tests/test_tire.py`` checks).
 
 Conventions (one wheel, its own ground frame: ``x`` forward along the wheel's heading, ``y`` to
 its left, ``z`` up):
@@ -44,9 +47,17 @@ TIRE_MODELS: tuple[str, ...] = ("coulomb", "fiala", "magic_formula")
 Array = np.ndarray | float
 
 
-def _safe(den: np.ndarray, ok: np.ndarray) -> np.ndarray:
+def _safe(den: Array, ok: Array) -> Array:
     """``den`` where ``ok``, 1 elsewhere: a denominator whose unused lanes cannot warn."""
-    return np.where(ok, den, 1.0)
+    return ops.where(ok, den, 1.0)
+
+
+def _floats(*values: object) -> bool:
+    """Whether every value is a Python float: the law then runs on floats."""
+    for v in values:  # noqa: SIM110 (a loop: all() of a generator costs twice as much)
+        if type(v) is not float:
+            return False
+    return True
 
 
 # --------------------------------------------------------------------------- slips
@@ -64,10 +75,11 @@ def slip_ratio(v_roll: Array, v_x: Array, guard: float = 0.0) -> np.ndarray:
         The slip ratio; 0 where the denominator is 0.
 
     """
-    v_roll, v_x = np.asarray(v_roll, dtype=float), np.asarray(v_x, dtype=float)
-    den = np.maximum(np.maximum(np.abs(v_roll), np.abs(v_x)), guard)
+    if not _floats(v_roll, v_x):
+        v_roll, v_x = np.asarray(v_roll, dtype=float), np.asarray(v_x, dtype=float)
+    den = ops.maximum(ops.maximum(ops.absolute(v_roll), ops.absolute(v_x)), float(guard))
     ok = den != 0.0
-    return np.where(ok, (v_roll - v_x) / _safe(den, ok), 0.0)[()]
+    return ops.scalar(ops.where(ok, (v_roll - v_x) / _safe(den, ok), 0.0))
 
 
 def slip_angle(v_y: Array, v_x: Array, guard: float = 1e-2) -> ops.Value:
@@ -110,7 +122,9 @@ def relax(u: Array, v_slip: Array, v_ref: Array, sigma: Array, dt: float) -> np.
         The deformation at the end of the step, m.
 
     """
-    return (u + dt * np.asarray(v_slip, dtype=float)) / (1.0 + dt * np.abs(v_ref) / sigma)
+    if type(v_slip) is not float:
+        v_slip = np.asarray(v_slip, dtype=float)
+    return (u + dt * v_slip) / (1.0 + dt * ops.absolute(v_ref) / sigma)
 
 
 # --------------------------------------------------------------------------- Fiala
@@ -131,11 +145,13 @@ def fiala_pure(stiffness_slip: Array, f_max: Array) -> np.ndarray:
         The force, N, with the sign of ``stiffness_slip``.
 
     """
-    s, f_max = np.asarray(stiffness_slip, dtype=float), np.asarray(f_max, dtype=float)
+    s = stiffness_slip
+    if not _floats(s, f_max):
+        s, f_max = np.asarray(s, dtype=float), np.asarray(f_max, dtype=float)
     ok = f_max > 0.0
-    x = np.abs(s) / (3.0 * _safe(f_max, ok))
-    mag = np.where(x >= 1.0, f_max, f_max * (1.0 - (1.0 - np.minimum(x, 1.0)) ** 3))
-    return np.where(ok, np.copysign(mag, s), 0.0)[()]
+    x = ops.absolute(s) / (3.0 * _safe(f_max, ok))
+    mag = ops.where(x >= 1.0, f_max, f_max * (1.0 - (1.0 - ops.minimum(x, 1.0)) ** 3))
+    return ops.scalar(ops.where(ok, ops.copysign(mag, s), 0.0))
 
 
 def fiala_pure_inverse(force: float, f_max: float) -> float:
@@ -184,14 +200,15 @@ def fiala(
         ``(F_x, F_y)`` in the wheel's ground frame, N.
 
     """
-    fz = np.asarray(fz, dtype=float)
+    if not _floats(kappa, alpha, fz, mu, c_kappa, c_alpha):
+        fz = np.asarray(fz, dtype=float)
     f_max = mu * fz
     s_x = c_kappa * fz * kappa
-    s_y = c_alpha * fz * np.tan(alpha)
-    s = np.hypot(s_x, s_y)
+    s_y = c_alpha * fz * ops.tan(alpha)
+    s = ops.hypot(s_x, s_y)
     ok = (f_max > 0.0) & (s != 0.0)
-    scale = np.where(ok, fiala_pure(s, f_max) / _safe(s, ok), 0.0)
-    return (scale * s_x)[()], (-scale * s_y)[()]
+    scale = ops.where(ok, fiala_pure(s, f_max) / _safe(s, ok), 0.0)
+    return ops.scalar(scale * s_x), ops.scalar(-scale * s_y)
 
 
 def fiala_utilisation(
@@ -213,13 +230,14 @@ def fiala_utilisation(
         ``rho >= 0`` (``inf`` on a frictionless floor with any slip).
 
     """
-    mu = np.asarray(mu, dtype=float)
-    s = np.hypot(c_kappa * np.asarray(kappa, dtype=float), c_alpha * np.tan(alpha))
+    if not _floats(kappa, alpha, mu, c_kappa, c_alpha):
+        mu, kappa = np.asarray(mu, dtype=float), np.asarray(kappa, dtype=float)
+    s = ops.hypot(c_kappa * kappa, c_alpha * ops.tan(alpha))
     ok = mu > 0.0
-    return np.where(s == 0.0, 0.0, np.where(ok, s / (3.0 * _safe(mu, ok)), math.inf))[()]
+    return ops.scalar(ops.where(s == 0.0, 0.0, ops.where(ok, s / (3.0 * _safe(mu, ok)), math.inf)))
 
 
-def fiala_hold(kappa: Array, alpha: Array, rho: Array) -> tuple[np.ndarray, np.ndarray]:
+def fiala_hold(kappa: Array, alpha: Array, rho: Array) -> tuple[Array, Array]:
     """The slip ``(kappa', alpha')`` in the direction of ``(kappa, alpha)`` where Fiala peaks.
 
     :func:`fiala_utilisation` is proportional to the length of ``(kappa, tan alpha)``, so
@@ -234,7 +252,9 @@ def fiala_hold(kappa: Array, alpha: Array, rho: Array) -> tuple[np.ndarray, np.n
         ``(kappa / rho, atan(tan(alpha) / rho))``.
 
     """
-    return np.asarray(kappa, dtype=float) / rho, np.arctan(np.tan(alpha) / rho)
+    if not _floats(kappa, alpha, rho):
+        kappa = np.asarray(kappa, dtype=float)
+    return kappa / rho, ops.arctan(ops.tan(alpha) / rho)
 
 
 # --------------------------------------------------------------------------- Magic Formula
@@ -254,8 +274,10 @@ def mf_pure(slip: Array, B: Array, C: Array, D: Array, E: Array) -> np.ndarray:
         The force, N.
 
     """
-    bk = B * np.asarray(slip, dtype=float)
-    return D * np.sin(C * np.arctan(bk - E * (bk - np.arctan(bk))))
+    if not _floats(slip, B, C, D, E):
+        slip = np.asarray(slip, dtype=float)
+    bk = B * slip
+    return D * ops.sin(C * ops.arctan(bk - E * (bk - ops.arctan(bk))))
 
 
 @functools.lru_cache(maxsize=64)
@@ -358,7 +380,8 @@ def magic_formula(
         ``(F_x, F_y)`` in the wheel's ground frame, N.
 
     """
-    mu = np.asarray(mu, dtype=float)
+    if not _floats(kappa, alpha, fz, mu, c_kappa, c_alpha):
+        mu = np.asarray(mu, dtype=float)
     D = mu * fz
     live = D > 0.0
     mu_s = _safe(mu, live)
@@ -366,12 +389,12 @@ def magic_formula(
     B_y = c_alpha / (C_y * mu_s)
     k_m, a_m = mf_peak_slips(mu_s, c_kappa, c_alpha, C_x, E_x, C_y, E_y, peak_args)
     n_x, n_y = kappa / k_m, alpha / a_m
-    rho = np.hypot(n_x, n_y)
+    rho = ops.hypot(n_x, n_y)
     ok = live & (rho != 0.0)
     rho_s = _safe(rho, ok)
     f_x = mf_pure(rho_s * k_m, B_x, C_x, D, E_x) * n_x / rho_s
     f_y = -mf_pure(rho_s * a_m, B_y, C_y, D, E_y) * n_y / rho_s
-    return np.where(ok, f_x, 0.0)[()], np.where(ok, f_y, 0.0)[()]
+    return ops.scalar(ops.where(ok, f_x, 0.0)), ops.scalar(ops.where(ok, f_y, 0.0))
 
 
 def mf_utilisation(
@@ -405,14 +428,16 @@ def mf_utilisation(
         any slip).
 
     """
-    mu = np.asarray(mu, dtype=float)
+    if not _floats(kappa, alpha, mu, c_kappa, c_alpha):
+        mu = np.asarray(mu, dtype=float)
+        kappa, alpha = np.asarray(kappa, dtype=float), np.asarray(alpha, dtype=float)
     ok = mu > 0.0
     k_m, a_m = mf_peak_slips(_safe(mu, ok), c_kappa, c_alpha, C_x, E_x, C_y, E_y, peak_args)
-    rho = np.hypot(np.asarray(kappa, dtype=float) / k_m, np.asarray(alpha, dtype=float) / a_m)
-    return np.where(rho == 0.0, 0.0, np.where(ok, rho, math.inf))[()]
+    rho = ops.hypot(kappa / k_m, alpha / a_m)
+    return ops.scalar(ops.where(rho == 0.0, 0.0, ops.where(ok, rho, math.inf)))
 
 
-def mf_hold(kappa: Array, alpha: Array, rho: Array) -> tuple[np.ndarray, np.ndarray]:
+def mf_hold(kappa: Array, alpha: Array, rho: Array) -> tuple[Array, Array]:
     """The slip ``(kappa', alpha')`` in the direction of ``(kappa, alpha)`` where the MF peaks.
 
     :func:`mf_utilisation` is proportional to the length of ``(kappa / kappa_m, alpha /
@@ -428,7 +453,9 @@ def mf_hold(kappa: Array, alpha: Array, rho: Array) -> tuple[np.ndarray, np.ndar
         ``(kappa / rho, alpha / rho)``.
 
     """
-    return np.asarray(kappa, dtype=float) / rho, np.asarray(alpha, dtype=float) / rho
+    if not _floats(kappa, alpha, rho):
+        kappa, alpha = np.asarray(kappa, dtype=float), np.asarray(alpha, dtype=float)
+    return kappa / rho, alpha / rho
 
 
 def mf_pure_inverse(force: float, B: float, C: float, D: float, E: float) -> float:
