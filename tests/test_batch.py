@@ -119,6 +119,21 @@ def test_full_length_runs_with_patches_and_a_divergence_match_alone() -> None:
         assert_same_run(wmr_mj.simulate(member), run, member.controller.kind)
 
 
+@pytest.mark.parametrize("name", ["wet_patch_fiala", "wet_patch_mf"])
+def test_a_lone_tyre_run_across_a_patch_matches_it_in_a_batch(name: str) -> None:
+    # 6 s: onto the wet patch (from 2.1 s), the wheels spinning and the patches sliding past
+    # the law's peak (the hold), and off it again; alone the tyre laws run on floats.
+    s = wmr_mj.load_scenario(name, {"duration": 6.0, "eval_window": [0.0, 6.0]})
+    batch = [_with_controller(s, c) for c in ("uncompensated", "paper_tc")]
+    runs = wmr_mj.simulate_batch(batch)
+    for member, run in zip(batch, runs, strict=True):
+        alone = wmr_mj.simulate(member)
+        assert_same_run(alone, run, f"{name}/{member.controller.kind}")
+        mu = alone.trace["mu_L"]
+        assert mu.min() < mu[0] and mu[-1] == mu[0]  # crossed the patch
+        assert np.abs(alone.trace["slip_L"]).max() > 0.5  # spun: the patch slid
+
+
 def test_batch_keeps_order_and_groups_by_structure() -> None:
     dry = wmr_mj.load_scenario("dry_circle", SHORT)
     ideal = wmr_mj.load_scenario("paper_ideal", SHORT)

@@ -384,7 +384,9 @@ def test_a_sliding_patch_is_held_at_the_peak(tire_model: str, mu: float, speed: 
         plant.advance(1e-3)
     contact = plant.batch.contact
     assert contact is not None
-    kappa = contact.ux / contact.sig_x
-    alpha = np.arctan(contact.uy / contact.sig_y)
-    rho = contact.utilisation(kappa, alpha, np.full((1, 2), mu))
+    law = contact.law
+    ux, uy = plant.patch_deformation
+    kappa = np.array(ux) / law.sig_x
+    alpha = np.arctan(np.array(uy) / law.sig_y)
+    rho = law.utilisation(kappa, alpha, np.full((1, 2), mu))
     np.testing.assert_allclose(rho, 1.0, rtol=1e-12)

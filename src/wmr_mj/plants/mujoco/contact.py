@@ -1,35 +1,38 @@
 """Tyre contact: the tangential force of a tyre model at both wheels of a batch, each step.
 
 Under ``tire = "fiala"`` or ``"magic_formula"`` the wheel-floor pairs keep only MuJoCo's
-normal force (``condim`` 1) and :class:`TireContact` supplies the rest: per wheel the
+normal force (``condim`` 1) and :func:`patch_step` supplies the rest: per wheel the
 relaxation-length deformation (:func:`wmr_mj.plants.tire.relax`), the law's force at the
 transient slip, a hold of the deformation at the law's peak once the patch slides, and a
-damper on the deformation rate below the peak. See ``docs/physics.md``.
+damper on the deformation rate below the peak. It runs on a batch's (B, 2) arrays
+(:class:`TireContact`) or on one wheel's floats (a lone run), with the same bits. See
+``docs/physics.md``.
 """
 
 from __future__ import annotations
 
+import copy
 import math
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
+from ... import ops
+from ...ops import Value
 from .. import tire
 from .params import SLIP_GUARD, MujocoParams
 from .state import SIDES, BodyState
 
 
-class TireContact:
-    """The tyre model of B members (one kind; each member its own parameters).
+class TyreLaw:
+    """A tyre model's parameters and laws, for B members ((B, 1) arrays) or one (floats).
 
     Args:
         kind: ``"fiala"`` or ``"magic_formula"``.
         params: each member's settings.
         spin_mass: each member's wheel spin inertia at its rim, ``J / r^2``, (B,) kg.
         mass: each member's total mass, (B,) kg.
-
-    Attributes:
-        ux, uy: the contact patches' longitudinal and lateral deformation, (B, 2) m.
     """
 
     def __init__(
@@ -52,14 +55,18 @@ class TireContact:
         self.damp_y = 2.0 * zeta * np.sqrt(self.c_a / self.sig_y * 0.5 * mass[:, None])
         self.C_x, self.E_x = col("mf_C_x"), col("mf_E_x")
         self.C_y, self.E_y = col("mf_C_y"), col("mf_E_y")
-        self.peak_args = tire.mf_peak_args(self.C_x, self.E_x, self.C_y, self.E_y)
-        n = len(params)
-        self.ux = np.zeros((n, 2))
-        self.uy = np.zeros((n, 2))
+        self.peak_args: tuple[Any, Any] = tire.mf_peak_args(self.C_x, self.E_x, self.C_y, self.E_y)
 
-    def force(
-        self, kappa: np.ndarray, alpha: np.ndarray, fz: np.ndarray, mu: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray]:
+    def member(self, i: int) -> TyreLaw:
+        """Member ``i``'s law on floats (a lone run's wheels), the same numbers as its row."""
+        one = copy.copy(self)
+        for key, value in vars(self).items():
+            if isinstance(value, np.ndarray):
+                setattr(one, key, float(value[i, 0]))
+        one.peak_args = (float(self.peak_args[0][i, 0]), float(self.peak_args[1][i, 0]))
+        return one
+
+    def force(self, kappa: Value, alpha: Value, fz: Value, mu: Value) -> tuple[Value, Value]:
         """The law's ``(F_x, F_y)``, N, at slip ratio ``kappa`` and slip angle ``alpha`` (rad)."""
         if self.kind == "fiala":
             return tire.fiala(kappa, alpha, fz, mu, self.c_k, self.c_a)
@@ -68,7 +75,7 @@ class TireContact:
             self.peak_args,
         )  # fmt: skip
 
-    def utilisation(self, kappa: np.ndarray, alpha: np.ndarray, mu: np.ndarray) -> np.ndarray:
+    def utilisation(self, kappa: Value, alpha: Value, mu: Value) -> Value:
         """The law's normalised combined slip, 1 at its peak."""
         if self.kind == "fiala":
             return tire.fiala_utilisation(kappa, alpha, mu, self.c_k, self.c_a)
@@ -77,13 +84,111 @@ class TireContact:
             self.peak_args,
         )  # fmt: skip
 
-    def hold(
-        self, kappa: np.ndarray, alpha: np.ndarray, rho: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray]:
+    def hold(self, kappa: Value, alpha: Value, rho: Value) -> tuple[Value, Value]:
         """The slip along ``(kappa, alpha)`` where the law peaks (its utilisation is 1)."""
         if self.kind == "fiala":
             return tire.fiala_hold(kappa, alpha, rho)
         return tire.mf_hold(kappa, alpha, rho)
+
+
+def patch_step(
+    law: TyreLaw,
+    ux: Value,
+    uy: Value,
+    V_x: Value,
+    V_y: Value,
+    V_r: Value,
+    fz: Value,
+    mu: Value,
+    dt: float,
+) -> tuple[Value, Value, Value, Value]:
+    """One physics step of a wheel's contact patch: its new deformation and its force.
+
+    Floats for one wheel, or (B, 2) arrays for a batch's wheels (``law`` alike).
+
+    Args:
+        law: the tyre model.
+        ux: the patch's longitudinal deformation, m.
+        uy: its lateral deformation, m.
+        V_x: the hub's ground velocity along the wheel's heading, m/s.
+        V_y: and across it (left positive), m/s.
+        V_r: the rolling speed of the wheel's surface, m/s.
+        fz: normal load (previous step's), N.
+        mu: friction below the hub.
+        dt: physics step, s.
+
+    Returns:
+        ``(ux, uy, F_x, F_y)``: the deformations at the step's end (m) and the force along
+        and across the heading during it (N).
+    """
+    ux_new = tire.relax(
+        ux, V_r - V_x, ops.maximum(ops.absolute(V_x), ops.absolute(V_r)), law.sig_x, dt
+    )
+    uy_new = tire.relax(uy, V_y, V_x, law.sig_y, dt)
+    kappa, alpha = ux_new / law.sig_x, ops.arctan(uy_new / law.sig_y)
+    rho = law.utilisation(kappa, alpha, mu)
+    slide = rho > 1.0
+    if ops.any_true(slide):  # (where no wheel slides, every selection below keeps its left side)
+        # Past the peak the patch slides: its elastic deformation is held at the peak's (no
+        # slip memory to spring back from once sliding stops), and the force follows the
+        # kinematic slip if that is past the peak too.
+        k_hold, a_hold = law.hold(kappa, alpha, ops.where(slide, rho, 1.0))
+        ux_new = ops.where(slide, k_hold * law.sig_x, ux_new)
+        uy_new = ops.where(slide, ops.tan(a_hold) * law.sig_y, uy_new)
+        k_kin = tire.slip_ratio(V_r, V_x, SLIP_GUARD)
+        a_kin = tire.slip_angle(V_y, V_x, SLIP_GUARD)
+        kin = slide & (law.utilisation(k_kin, a_kin, mu) > 1.0)
+        kappa = ops.where(kin, k_kin, ops.where(slide, k_hold, kappa))
+        alpha = ops.where(kin, a_kin, ops.where(slide, a_hold, alpha))
+    F_x, F_y = law.force(kappa, alpha, fz, mu)
+    # The damper acts on the elastic deformation only, fading with the slope of the force
+    # curve (Fiala's is (1 - rho)^2 of the initial one); off once sliding.
+    damped = (fz > 0.0) & (rho < 1.0)
+    root = (1.0 - rho) * ops.sqrt(ops.maximum(fz, 0.0))
+    Fd_x = F_x + law.damp_x * root * (ux_new - ux) / dt
+    Fd_y = F_y - law.damp_y * root * (uy_new - uy) / dt
+    total = ops.hypot(Fd_x, Fd_y)
+    cap = ops.where(total > mu * fz, mu * fz / ops.where(total > 0.0, total, 1.0), 1.0)
+    F_x = ops.where(damped, Fd_x * cap, F_x)
+    F_y = ops.where(damped, Fd_y * cap, F_y)
+    return ux_new, uy_new, F_x, F_y
+
+
+def world_wrench(
+    F_x: Value, F_y: Value, fx: Value, fy: Value, h: Value
+) -> tuple[Value, Value, Value, Value]:
+    """A wheel's tyre force as the world wrench on its body: ``(w_x, w_y, m_x, m_y)``.
+
+    The force ``(F_x, F_y)`` (N) along and across the heading ``(fx, fy)`` acts at the floor
+    point below the hub, ``h`` m below it: on the hub, a force and the moment of that offset.
+    """
+    wx = F_x * fx - F_y * fy
+    wy = F_x * fy + F_y * fx
+    return wx, wy, h * wy, -h * wx
+
+
+class TireContact:
+    """The tyre model of B members (one kind; each member its own parameters).
+
+    Args: as :class:`TyreLaw`.
+
+    Attributes:
+        law: the members' :class:`TyreLaw`.
+        ux, uy: the contact patches' longitudinal and lateral deformation, (B, 2) m.
+    """
+
+    def __init__(
+        self,
+        kind: str,
+        params: Sequence[MujocoParams],
+        spin_mass: np.ndarray,
+        mass: np.ndarray,
+    ) -> None:
+        self.kind = kind
+        self.law = TyreLaw(kind, params, spin_mass, mass)
+        n = len(params)
+        self.ux = np.zeros((n, 2))
+        self.uy = np.zeros((n, 2))
 
     def step(
         self,
@@ -116,34 +221,7 @@ class TireContact:
         V_r = r[:, None] * (psi + body.spin[:, None])
         ux, uy = self.ux, self.uy
         with np.errstate(all="ignore"):  # members that diverged carry NaN; they stop anyway
-            ux_new = tire.relax(ux, V_r - V_x, np.maximum(np.abs(V_x), np.abs(V_r)), self.sig_x, dt)
-            uy_new = tire.relax(uy, V_y, V_x, self.sig_y, dt)
-            kappa, alpha = ux_new / self.sig_x, np.arctan(uy_new / self.sig_y)
-            rho = self.utilisation(kappa, alpha, mu)
-            slide = rho > 1.0
-            if slide.any():  # (where no wheel slides, every np.where below keeps the left side)
-                # Past the peak the patch slides: its elastic deformation is held at the
-                # peak's (no slip memory to spring back from once sliding stops), and the
-                # force follows the kinematic slip if that is past the peak too.
-                k_hold, a_hold = self.hold(kappa, alpha, np.where(slide, rho, 1.0))
-                ux_new = np.where(slide, k_hold * self.sig_x, ux_new)
-                uy_new = np.where(slide, np.tan(a_hold) * self.sig_y, uy_new)
-                k_kin = tire.slip_ratio(V_r, V_x, SLIP_GUARD)
-                a_kin = tire.slip_angle(V_y, V_x, SLIP_GUARD)
-                kin = slide & (self.utilisation(k_kin, a_kin, mu) > 1.0)
-                kappa = np.where(kin, k_kin, np.where(slide, k_hold, kappa))
-                alpha = np.where(kin, a_kin, np.where(slide, a_hold, alpha))
-            F_x, F_y = self.force(kappa, alpha, fz, mu)
-            # The damper acts on the elastic deformation only, fading with the slope of the
-            # force curve (Fiala's is (1 - rho)^2 of the initial one); off once sliding.
-            damped = (fz > 0.0) & (rho < 1.0)
-            root = (1.0 - rho) * np.sqrt(np.maximum(fz, 0.0))
-            Fd_x = F_x + self.damp_x * root * (ux_new - ux) / dt
-            Fd_y = F_y - self.damp_y * root * (uy_new - uy) / dt
-            total = np.hypot(Fd_x, Fd_y)
-            cap = np.where(total > mu * fz, mu * fz / np.where(total > 0.0, total, 1.0), 1.0)
-            F_x = np.where(damped, Fd_x * cap, F_x)
-            F_y = np.where(damped, Fd_y * cap, F_y)
+            ux_new, uy_new, F_x, F_y = patch_step(self.law, ux, uy, V_x, V_y, V_r, fz, mu, dt)
         if members.all():
             self.ux, self.uy = ux_new, uy_new
         else:
@@ -151,11 +229,8 @@ class TireContact:
             self.ux = np.where(keep, ux_new, ux)
             self.uy = np.where(keep, uy_new, uy)
         wrench = np.zeros((*F_x.shape, 6))
-        wx = wrench[:, :, 0] = F_x * fx[:, None] - F_y * fy[:, None]
-        wy = wrench[:, :, 1] = F_x * fy[:, None] + F_y * fx[:, None]
-        h = body.hub_height(SIDES)
-        wrench[:, :, 3] = h * wy
-        wrench[:, :, 4] = -h * wx
+        w = world_wrench(F_x, F_y, fx[:, None], fy[:, None], body.hub_height(SIDES))
+        wrench[:, :, 0], wrench[:, :, 1], wrench[:, :, 3], wrench[:, :, 4] = w
         return F_x, F_y, wrench
 
     def reset(self) -> None:

@@ -58,6 +58,18 @@ class FrictionSampler:
             self.mu[i, j] = mu
         return changed
 
+    def sample_wheel(self, i: int, j: int, px: float, py: float) -> float:
+        """:meth:`sample` of member ``i``'s wheel ``j`` at ``(px, py)`` (m), on floats: its ``mu``.
+
+        The same test and update as :meth:`sample`, for a lone run's tyre steps.
+        """
+        dx, dy = px - float(self._sx[i, j]), py - float(self._sy[i, j])
+        if dx * dx + dy * dy >= float(self._c2[i, j]):  # x * x: numpy's square of an array
+            mu, clear = self._index[i].mu_and_clearance(px, py)
+            self._sx[i, j], self._sy[i, j], self._c2[i, j] = px, py, clear * clear
+            self.mu[i, j] = mu
+        return float(self.mu[i, j])
+
     def forget(self, members: Sequence[int] | np.ndarray) -> None:
         """Make the next :meth:`sample` of the ``members`` (indices) sample unconditionally."""
         self._c2[members] = 0.0

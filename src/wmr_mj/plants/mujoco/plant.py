@@ -1,13 +1,13 @@
 """One MuJoCo robot on the scalar Plant protocol: the batch's laws, on Python floats.
 
 A run alone cannot afford numpy on size-1 arrays (a microsecond an operation, some 300 of
-them a control period). Under Coulomb contact this plant therefore steps its member itself
-and evaluates the laws of :mod:`.state`, :mod:`.motor` and :func:`wmr_mj.plants.tire.slip_angle`
-on floats, in the order :class:`BatchMujocoPlant` does on arrays, so a member alone gives the
-bits it gives inside any batch (``tests/test_batch.py``). Building and settling are the
-batch's (a batch of one); so is everything under a tyre model, whose per-step forces stay on
-arrays. Conventions (settling, unwrapped heading, friction below the hubs, period means of
-loads and forces) are in ``docs/physics.md``.
+them a control period, and some 100 a physics step under a tyre model). This plant therefore
+steps its member itself and evaluates the laws of :mod:`.state`, :mod:`.motor`, :mod:`.contact`
+and :mod:`wmr_mj.plants.tire` on floats, in the order :class:`BatchMujocoPlant` does on
+arrays, so a member alone gives the bits it gives inside any batch (``tests/test_batch.py``).
+Building and settling are the batch's (a batch of one). Conventions (settling, unwrapped
+heading, friction below the hubs, period means of loads and forces) are in
+``docs/physics.md``.
 """
 
 from __future__ import annotations
@@ -22,13 +22,14 @@ from ...types import Measurement, Pose, RobotParams, Truth
 from ..terrain import Terrain
 from ..tire import slip_angle
 from .batch import BatchMujocoPlant
+from .contact import patch_step, world_wrench
 from .model import HISTORY
 from .motor import saturate, torque_speed_limit
 from .params import MAX_PHYSICS_DT, SLIP_GUARD, MujocoParams
 from .state import BodyState, body_state, wheel_slip
 from .worlds import Member
 
-_ONE = np.ones(1, dtype=bool)
+_WHEELS = ((0, 1.0), (1, -1.0))  # (column, side): left, right
 
 
 class MujocoPlant:
@@ -42,8 +43,7 @@ class MujocoPlant:
         body_ids: ids of the bodies ``chassis``, ``wheel_L``, ``wheel_R``.
         qpos_adr, dof_adr: ``qpos`` and ``qvel`` addresses of the free joint ``root`` (7 and 6
             entries) and of the wheel hinges ``wheel_L``, ``wheel_R``.
-        batch: the batch of one that built and settled the robot (and steps it under a tyre
-            model).
+        batch: the batch of one that built and settled the robot.
         caution: as :attr:`BatchMujocoPlant.caution` (whole periods on patchy ground).
         counts: periods taken whole, whole but rolled back, and step by step.
 
@@ -72,7 +72,6 @@ class MujocoPlant:
         self.model: mujoco.MjModel = b.models[0]
         self.data: mujoco.MjData = b.datas[0]
         self.body_ids, self.qpos_adr, self.dof_adr = b.body_ids, b.qpos_adr, b.dof_adr
-        self._floats = b.contact is None
         w = self.worlds = b.worlds
         self.friction = b.friction
         self._patchy = not bool(self.friction.uniform[0])
@@ -100,6 +99,16 @@ class MujocoPlant:
         s = self.data.sensordata
         self._normal = (float(s[self._touch[0]]), float(s[self._touch[1]]))
         self._hit = (self._normal[0] > 0.0, self._normal[1] > 0.0)
+        # Under a tyre model: the member's law on floats, its patches' deformation, the
+        # friction below its hubs and the period means of its tyre forces, as settling left them.
+        self._law = None if b.contact is None else b.contact.law.member(0)
+        self._ux = [0.0, 0.0] if b.contact is None else b.contact.ux[0].tolist()
+        self._uy = [0.0, 0.0] if b.contact is None else b.contact.uy[0].tolist()
+        self._mu = self.friction.mu[0].tolist()
+        forces = b.stepper.forces[0].tolist()
+        self._forces = (forces[0][0], forces[1][0], forces[0][1], forces[1][1])  # x_L x_R y_L y_R
+        left = self.body_ids["wheel_L"]
+        self._wheel_rows = slice(left, left + 2) if self.body_ids["wheel_R"] == left + 1 else None
 
     # ---------------------------------------------------------------- state on floats
 
@@ -135,7 +144,7 @@ class MujocoPlant:
     @property
     def physics_steps(self) -> int:
         """Physics steps taken so far (settling excluded)."""
-        return self._steps if self._floats else int(self.batch.physics_steps[0])
+        return self._steps
 
     @property
     def torques(self) -> tuple[float, float]:
@@ -148,9 +157,6 @@ class MujocoPlant:
 
         A non-finite command is replaced by 0 and reported by :meth:`problem`.
         """
-        if not self._floats:
-            self.batch.apply(np.array([tau_L], dtype=float), np.array([tau_R], dtype=float))
-            return
         left, bad_L = saturate(float(tau_L), self._limit)
         right, bad_R = saturate(float(tau_R), self._limit)
         if (bad_L or bad_R) and self._bad is None:
@@ -160,10 +166,6 @@ class MujocoPlant:
 
     def advance(self, dt: float) -> None:
         """Integrate ``dt`` seconds, a positive whole number of physics steps (else ParamError)."""
-        if not self._floats:
-            self.batch.refresh()  # the batch reads what it gathered last
-            self.batch.advance(dt, _ONE)
-            return
         n = self.batch.substeps(dt)
         self._stale = True
         v, ctrl = self.data.qvel, self.data.ctrl  # read anew: the data may have been edited
@@ -185,13 +187,6 @@ class MujocoPlant:
 
     def measure(self) -> Measurement:
         """Ideal sensor readings now: pose, axle-centre velocity (world), gyro, encoders."""
-        if not self._floats:
-            m = self.batch.measure()
-            return Measurement(
-                m.t, float(m.x[0]), float(m.y[0]), float(m.theta[0]), float(m.xdot[0]),
-                float(m.ydot[0]), float(m.yaw_rate[0]), float(m.phi_L[0]), float(m.phi_R[0]),
-                float(m.psi_L[0]), float(m.psi_R[0]),
-            )  # fmt: skip
         body, q, v = self._body(), self._q, self._v
         (pL, pR), (wL, wR) = self._wq, self._wv
         return Measurement(
@@ -201,16 +196,6 @@ class MujocoPlant:
 
     def truth(self) -> Truth:
         """Ground truth now (see :class:`wmr_mj.types.Truth` and ``docs/physics.md``)."""
-        if not self._floats:
-            t = self.batch.truth()
-            return Truth(
-                float(t.x[0]), float(t.y[0]), float(t.theta[0]), float(t.v[0]),
-                float(t.omega[0]), float(t.skid_u[0]), float(t.slip_L[0]), float(t.slip_R[0]),
-                float(t.mu_L[0]), float(t.mu_R[0]), float(t.normal_L[0]), float(t.normal_R[0]),
-                bool(t.contact_L[0]), bool(t.contact_R[0]), float(t.Fx_L[0]), float(t.Fx_R[0]),
-                float(t.Fy_L[0]), float(t.Fy_R[0]), float(t.slip_angle_L[0]),
-                float(t.slip_angle_R[0]),
-            )  # fmt: skip
         body, theta = self._body(), self._theta
         c, s = math.cos(theta), math.sin(theta)
         r, v = self._r, self._v
@@ -222,22 +207,25 @@ class MujocoPlant:
             mu_L, mu_R = self.friction.mu_below(*self._hub_arrays())[0].tolist()
         else:
             mu_L, mu_R = self.friction.mu[0].tolist()
-        # The sensor gives the wheel's force on the floor; the floor's on the wheel is minus it.
-        sd = self.data.sensordata.tolist()
-        f = self._force
-        xL, xR, yL, yR = -sd[f[0]], -sd[f[1]], -sd[f[2]], -sd[f[3]]
+        if self._law is None:
+            # The sensor gives the wheel's force on the floor; the floor's on the wheel is
+            # minus it.
+            sd = self.data.sensordata.tolist()
+            f = self._force
+            xL, xR, yL, yR = -sd[f[0]], -sd[f[1]], -sd[f[2]], -sd[f[3]]
+            FxL, FxR, FyL, FyR = xL * c + yL * s, xR * c + yR * s, yL * c - xL * s, yR * c - xR * s
+        else:
+            FxL, FxR, FyL, FyR = self._forces  # the tyre model's, period means
         return Truth(  # positional, in the field order (keywords cost a microsecond more)
             body.x, body.y, theta, body.vx * c + body.vy * s, body.oz,
             -body.vx * s + body.vy * c, slip_L, slip_R, mu_L, mu_R,
             self._normal[0], self._normal[1], self._hit[0], self._hit[1],
-            xL * c + yL * s, xR * c + yR * s, yL * c - xL * s, yR * c - xR * s,
+            FxL, FxR, FyL, FyR,
             slip_angle(V_yL, V_xL, SLIP_GUARD), slip_angle(V_yR, V_xR, SLIP_GUARD),
         )  # fmt: skip
 
     def problem(self) -> str | None:
         """Why the run should stop (bad command, non-finite state, MuJoCo warning), or None."""
-        if not self._floats:
-            return self.batch.problems().get(0)
         t = float(self._steps) * self.physics_dt
         if self._bad is not None:
             return self._bad
@@ -252,16 +240,21 @@ class MujocoPlant:
     def _run(self, n: int) -> None:
         """Take ``n`` physics steps; the period means of the normal loads."""
         sums, hit = [0.0, 0.0], [False, False]
-        if self._patchy:
+        whole_periods = self._patchy and self._law is None  # (a tyre model steps singly)
+        if whole_periods:
             start = self._hub_arrays()
-        done = 0
-        while done < n:
-            k = min(HISTORY, n - done)
-            self._chunk(k, sums, hit)
-            done += k
+        if self._law is None:
+            done = 0
+            while done < n:
+                k = min(HISTORY, n - done)
+                self._chunk(k, sums, hit)
+                done += k
+        else:
+            fsum = self._tire_steps(n, sums, hit)
+            self._forces = (fsum[0] / n, fsum[1] / n, fsum[2] / n, fsum[3] / n)
         self._stale = True
         self._normal, self._hit = (sums[0] / n, sums[1] / n), (hit[0], hit[1])
-        if self._patchy:
+        if whole_periods:
             end = self._hub_arrays()
             self._moved = float(np.hypot(end[0] - start[0], end[1] - start[1]).max()) / n
 
@@ -310,3 +303,56 @@ class MujocoPlant:
             sums[1] += f_R
             hit[0] |= f_L > 0.0
             hit[1] |= f_R > 0.0
+
+    def _tire_steps(self, n: int, sums: list[float], hit: list[bool]) -> list[float]:
+        """``n`` physics steps with the tyre model's forces; their sums ``x_L x_R y_L y_R``.
+
+        What :meth:`PeriodStepper._chunk_tire <.stepping.PeriodStepper>` does for a batch,
+        on floats: friction below each hub (on patchy ground), the patch step, its wrench.
+        """
+        law, fr, m, d = self._law, self.friction, self.model, self.data
+        assert law is not None
+        sd, xfrc, rows = d.sensordata, d.xfrc_applied, self._wheel_rows
+        t_L, t_R = self._touch
+        ux, uy, mu, wv = self._ux, self._uy, self._mu, self._wv
+        r, dt, patchy = self._r, self.physics_dt, self._patchy
+        fz = (float(sd[t_L]), float(sd[t_R]))
+        fsum = [0.0, 0.0, 0.0, 0.0]
+        wrench = [[0.0] * 6, [0.0] * 6]
+        for _ in range(n):
+            self._stale = True
+            body, v = self._body(), self._v
+            fx, fy = body.floor_heading()
+            spin = body.spin
+            for j, side in _WHEELS:
+                if patchy:
+                    px, py = body.hubs(side)
+                    mu[j] = fr.sample_wheel(0, j, px, py)
+                V_x, V_y = body.hub_velocity(fx, fy, side)
+                V_r = r * (v[wv[j]] + spin)
+                ux[j], uy[j], F_x, F_y = patch_step(
+                    law, ux[j], uy[j], V_x, V_y, V_r, fz[j], mu[j], dt
+                )
+                row = wrench[j]
+                row[0], row[1], row[3], row[4] = world_wrench(
+                    F_x, F_y, fx, fy, body.hub_height(side)
+                )
+                fsum[j] += F_x
+                fsum[2 + j] += F_y
+            if rows is None:
+                xfrc[self.body_ids["wheel_L"]] = wrench[0]
+                xfrc[self.body_ids["wheel_R"]] = wrench[1]
+            else:
+                xfrc[rows] = wrench
+            mujoco.mj_step(m, d)
+            fz = (float(sd[t_L]), float(sd[t_R]))
+            sums[0] += fz[0]
+            sums[1] += fz[1]
+            hit[0] |= fz[0] > 0.0
+            hit[1] |= fz[1] > 0.0
+        return fsum
+
+    @property
+    def patch_deformation(self) -> tuple[list[float], list[float]]:
+        """Under a tyre model: the patches' deformation ``([ux_L, ux_R], [uy_L, uy_R])``, m."""
+        return list(self._ux), list(self._uy)
