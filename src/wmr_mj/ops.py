@@ -195,6 +195,19 @@ def copysign(a: Value, b: Value) -> Value:
     return np.copysign(a, b)
 
 
+def all_floats(*values: object) -> bool:
+    """Whether every value is a Python float (a law then computes on floats)."""
+    for v in values:  # noqa: SIM110 (a loop: all() of a generator costs twice as much)
+        if type(v) is not float:
+            return False
+    return True
+
+
+def denominator(den: Value, ok: Value) -> Value:
+    """``den`` where ``ok``, 1 elsewhere: a divisor whose unused lanes cannot warn."""
+    return where(ok, den, 1.0)
+
+
 def scalar(x: Value) -> Value:
     """A 0-d array as its scalar (what numpy's laws return for scalar input); else ``x``."""
     return x[()] if isinstance(x, _ND) else x
