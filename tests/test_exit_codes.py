@@ -245,3 +245,46 @@ def test_an_ignored_sigint_stays_ignored(tmp_path):
     proc = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, timeout=120)
     assert proc.returncode == 0
     assert (tmp_path / "m.json").is_file()
+
+
+def _children(pid: int) -> list[int]:
+    """Process ``pid``'s child processes (Linux /proc)."""
+    with open(f"/proc/{pid}/task/{pid}/children") as f:
+        return [int(c) for c in f.read().split()]
+
+
+def test_sigterm_to_the_parent_alone_stops_its_workers(tmp_path):
+    # `kill PID` (or a scheduler's timeout) reaches the command, not its worker processes:
+    # they must not run their chunks to the end (here minutes) before the command exits.
+    proc = subprocess.Popen(
+        [WMR_MJ, "compare", "dry_circle", "--controllers", "paper,uncompensated", "--members",
+         "2", "--workers", "2", "--set", "duration=600", "--json", str(tmp_path / "c.json")],
+        cwd=tmp_path,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env={**os.environ, "MUJOCO_GL": "egl"},
+    )  # fmt: skip
+    deadline = time.monotonic() + 60
+    workers: list[int] = []
+    try:
+        while len(workers) < 2 and time.monotonic() < deadline:
+            time.sleep(0.2)
+            workers = _children(proc.pid)
+        assert len(workers) >= 2, "the workers never started"
+        time.sleep(3.0)  # inside their chunks
+        start = time.monotonic()
+        proc.send_signal(signal.SIGTERM)
+        _, err = proc.communicate(timeout=60)
+        took = time.monotonic() - start
+        survivors = [w for w in workers if os.path.exists(f"/proc/{w}")]
+    finally:  # a failure must not leave minutes of work running
+        for pid in [*workers, proc.pid]:
+            if os.path.exists(f"/proc/{pid}"):
+                os.kill(pid, signal.SIGKILL)
+        proc.wait()
+    assert proc.returncode == 143, (proc.returncode, err)
+    assert took < 15.0, "the command waited for its workers' chunks"
+    assert err.strip().splitlines()[-1] == "wmr-mj: terminated", err
+    assert survivors == [], "a worker outlived the command"
+    assert not (tmp_path / "c.json").exists()

@@ -104,6 +104,22 @@ class LocalEngine:
                     continue
                 if on_done is not None:
                     on_done(i, results[i])
+        except BaseException:
+            # A signal (Ctrl-C, SIGTERM to this process alone) or an error here: the chunks
+            # still running are no longer wanted, and would hold the exit for minutes.
+            _stop_workers(executor)
+            raise
         finally:
             executor.shutdown(wait=True, cancel_futures=True)
         return sorted(lost)
+
+
+def _stop_workers(executor: ProcessPoolExecutor) -> None:
+    """Terminate the pool's worker processes (Python 3.14 has ``terminate_workers``)."""
+    stop = getattr(executor, "terminate_workers", None)
+    if stop is not None:
+        stop()
+        return
+    processes = getattr(executor, "_processes", None) or {}  # where CPython 3.11-3.13 has them
+    for process in list(processes.values()):
+        process.terminate()
