@@ -99,6 +99,28 @@ def test_chunks_are_fixed_by_size():
         chunks(3, 0)
 
 
+def test_units_of_work_that_would_not_fit_in_memory_are_refused(monkeypatch, tmp_path, capsys):
+    # One 20 s trace (10,000 periods x 64 channels x 8 bytes = 4.9 MiB) passes the load check
+    # of 10 MiB, but a unit of work holds all its members' traces: 4 members on two workers
+    # at once would hold 39 MiB. Refused before anything runs, naming --chunk.
+    from wmr_mj.config import scale
+    from wmr_mj.experiments.engine import check_memory
+
+    monkeypatch.setattr(scale, "trace_budget", lambda: 10 * 2**20)
+    args = ["compare", "dry_circle", "--controllers", "paper", "--members", "4", "--workers", "2"]
+    report = tmp_path / "r.md"
+    assert main([*args, "--chunk", "4", "--report", str(report)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("wmr-mj: error: --chunk: 1 unit(s) of work"), err
+    assert "would hold 0.0191 GiB of traces, over the budget of 0.00977 GiB" in err[0]
+    assert not report.exists()
+    members = wmr_mj.ensemble(wmr_mj.load_scenario("dry_circle"), 4)
+    with pytest.raises(InputError, match="--chunk: 2 unit"):
+        check_memory([members[:2], members[2:]], LocalEngine(2))
+    check_memory([members[:1], members[1:2]], LocalEngine(2))  # 9.8 MiB: fits
+    check_memory([members], object())  # not a local engine: its workers have their own memory
+
+
 def test_engine_propagates_errors_intact():
     with pytest.raises(InputError, match="member: expected an integer"):
         LocalEngine(2).map(_bad_member, [1, -1])

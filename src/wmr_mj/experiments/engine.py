@@ -10,7 +10,7 @@ worker) lives in :mod:`.pool`; the Dask engine in :mod:`.dask_engine`.
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from typing import Protocol, TypeVar
+from typing import Any, Protocol, TypeVar
 
 from ..errors import InputError
 from .pool import LocalEngine
@@ -18,7 +18,7 @@ from .pool import LocalEngine
 T = TypeVar("T")
 R = TypeVar("R")
 
-__all__ = ["CHUNK", "Engine", "LocalEngine", "chunks"]
+__all__ = ["CHUNK", "Engine", "LocalEngine", "check_memory", "chunks"]
 
 CHUNK = 32
 """Members of one scenario and one controller per unit of work (default of ``--chunk``).
@@ -56,3 +56,30 @@ def chunks(count: int, size: int) -> list[range]:
     if isinstance(size, bool) or size < 1:
         raise InputError(f"--chunk: expected an integer >= 1, got {size}")
     return [range(i, min(i + size, count)) for i in range(0, count, size)]
+
+
+def check_memory(units: Sequence[Sequence[Any]], engine: object) -> None:
+    """InputError unless the traces of the units a local engine runs at once fit in memory.
+
+    A scenario alone is checked at load (its trace at most half the memory available); a
+    unit of work holds the traces of all its members, and each worker process one unit.
+
+    Args:
+        units: each unit of work's scenarios.
+        engine: where they will run; only a :class:`LocalEngine` shares this machine's memory.
+    """
+    from ..config import scale
+
+    if not units or not isinstance(engine, LocalEngine):
+        return
+    sizes = [sum(scale.trace_bytes(s) for s in unit) for unit in units]
+    at_once = min(engine.workers, len(units))
+    biggest = max(range(len(units)), key=sizes.__getitem__)
+    need, budget = sizes[biggest] * at_once, scale.trace_budget()
+    if need > budget:
+        raise InputError(
+            f"--chunk: {at_once} unit(s) of work at once of up to {len(units[biggest])} "
+            f"members would hold {scale.gib(need)} of traces, over the budget of "
+            f"{scale.gib(budget)} (half the memory available): expected a smaller --chunk or "
+            "fewer --workers"
+        )

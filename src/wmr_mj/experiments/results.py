@@ -20,7 +20,7 @@ from ..errors import InputError
 from ..metrics import METRIC_NAMES
 from ..scenario import Scenario
 from . import statistics
-from .engine import CHUNK, Engine, LocalEngine, chunks
+from .engine import CHUNK, Engine, LocalEngine, check_memory, chunks
 from .ensemble import ensemble
 
 PATH_EVERY = 10
@@ -128,7 +128,8 @@ def run_ensembles(
         ``{scenario name: {controller: [MemberRun of member 0, 1, ...]}}`` in the order given.
 
     Raises:
-        InputError: two scenarios share a name, or a controller is unknown.
+        InputError: two scenarios share a name, a controller is unknown, or the units of
+            work a local engine runs at once would not fit in memory.
     """
     from ..control import registry
 
@@ -158,7 +159,9 @@ def run_ensembles(
         if on_done is not None:
             on_done(finished, len(jobs))
 
-    done = (engine or LocalEngine()).map(simulate_chunk, jobs, count)
+    engine = engine or LocalEngine()
+    check_memory([j.scenarios for j in jobs], engine)
+    done = engine.map(simulate_chunk, jobs, count)
     out: Ensembles = {name: {c: [] for c in controllers} for name in names}
     for (name, c), part_runs in zip(where, done, strict=True):
         out[name][c].extend(part_runs)

@@ -18,7 +18,7 @@ from typing import Any
 from ..errors import InputError
 from ..scenario import Scenario
 from .cache import Cache, cache_key
-from .engine import CHUNK, Engine, chunks
+from .engine import CHUNK, Engine, check_memory, chunks
 from .ensemble import ensemble
 from .grid import Axis, points, validate
 from .results import Chunk, compare_results, simulate_chunk
@@ -116,8 +116,12 @@ def run(
         cache: where finished batches are stored as they arrive (None: nowhere).
         resume: take batches already in ``cache`` instead of running them again.
         progress: called as ``progress(done, total)`` in batches, cached ones included.
+
+    Raises:
+        InputError: the batches a local engine runs at once would not fit in memory.
     """
     batches = sweep.batches
+    check_memory([b.scenarios for b in batches], engine)
     keys = [b.key() for b in batches]
     results: list[list[dict[str, Any]] | None] = [None] * len(batches)
     if resume and cache is not None:
