@@ -19,7 +19,7 @@ from ... import ops
 from ...errors import ParamError
 from ...types import BatchMeasurement, BatchTruth
 from ..tire import slip_angle
-from .contact import TireContact, check_stiffness
+from .contact import TireContact, TyreLaw, check_stiffness
 from .friction import FrictionSampler
 from .motor import saturate, torque_speed_limit
 from .params import SLIP_GUARD
@@ -75,7 +75,8 @@ class BatchMujocoPlant:
                 if why:
                     raise ParamError("tire_relaxation_x", why, mem.params.tire_relaxation_x)
             mass = np.array([mem.robot.m for mem in members])
-            self.contact = TireContact(self.tire, [mem.params for mem in members], spin, mass)
+            law = TyreLaw(self.tire, [mem.params for mem in members], spin, mass)
+            self.contact = TireContact(law)
         self.friction = FrictionSampler([m.terrain for m in members])
         f = w.force
         self._force_cols = [f[0], f[1], f[0] + 1, f[1] + 1] if f else []

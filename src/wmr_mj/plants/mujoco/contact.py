@@ -170,23 +170,17 @@ def world_wrench(
 class TireContact:
     """The tyre model of B members (one kind; each member its own parameters).
 
-    Args: as :class:`TyreLaw`.
+    Args:
+        law: the members' :class:`TyreLaw` (on (B, 1) arrays).
 
     Attributes:
-        law: the members' :class:`TyreLaw`.
+        law: as given.
         ux, uy: the contact patches' longitudinal and lateral deformation, (B, 2) m.
     """
 
-    def __init__(
-        self,
-        kind: str,
-        params: Sequence[MujocoParams],
-        spin_mass: np.ndarray,
-        mass: np.ndarray,
-    ) -> None:
-        self.kind = kind
-        self.law = TyreLaw(kind, params, spin_mass, mass)
-        n = len(params)
+    def __init__(self, law: TyreLaw) -> None:
+        self.kind, self.law = law.kind, law
+        n = len(law.c_k)
         self.ux = np.zeros((n, 2))
         self.uy = np.zeros((n, 2))
 
