@@ -115,6 +115,49 @@ def test_spin_while_skidding_sets_no_cap_but_keeps_the_cap_in_force():
     assert old.cap[0] == pytest.approx(0.8 * 0.3)
 
 
+def test_spin_onset_cap_never_below_the_traction_the_body_showed():
+    # At a spin's onset the 50 ms torque average lags a rising torque (wet_start: 0.81 N m
+    # against the 1.5 N m the wet ground takes), so 0.8 of it throws away traction the
+    # ground had just shown it gives. The cap is not set below the torque that traction
+    # needed; it is never raised by it either.
+    g = guard(backoff=0.8)
+    settle_torque(g, 0, 1.0)
+    g.show_traction(1.5, 0.2)
+    g.observe(0, 1.0, 0.5)
+    assert g.cap[0] == pytest.approx(1.5)
+    off = guard(backoff=0.8, traction_floor=False)
+    settle_torque(off, 0, 1.0)
+    off.show_traction(1.5, 0.2)
+    off.observe(0, 1.0, 0.5)
+    assert off.cap[0] == pytest.approx(0.8)
+    low = guard(backoff=0.8, cap_recovery=1e-9)
+    low.cap[0] = 0.5  # a cap already in force below the traction shown stays
+    settle_torque(low, 0, 1.0)
+    low.show_traction(1.5, 0.2)
+    low.observe(0, 1.0, 0.5)
+    assert low.cap[0] == pytest.approx(0.5)
+
+
+def test_traction_shown_comes_from_the_pose_rates_along_the_heading():
+    # Accelerating straight at 2 m/s^2: each wheel's traction needs r m a / 2 = 1.0 N m
+    # (nominal robot); turning steadily at the same speed, none of the acceleration is along
+    # the heading, so no traction is shown for the drive (the friction is the turn's).
+    robot = RobotParams()
+    c = controller(PaperTCParams(), robot)
+    ref = RefSample(0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0)
+    c.reset(_meas(5.0, 5.0, 1.0), ref)
+    for k in range(500):  # 1 s: the 50 ms derivative has settled
+        v = 1.0 + 2.0 * k * DT
+        c.feedback.feedback_slip(0.0, 0.0, _meas(v / robot.r, v / robot.r, v))
+    shown = c.feedback.guard.shown_tau
+    assert shown[0] == pytest.approx(1.0, rel=1e-3) and shown[1] == pytest.approx(1.0, rel=1e-3)
+    c.reset(_meas(5.0, 5.0, 1.0), ref)
+    turning = Measurement(0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.5, 0.0, 0.0, 5.0, 5.0)
+    for _ in range(500):
+        c.feedback.feedback_slip(0.0, 0.0, turning)
+    assert c.feedback.guard.shown_tau == [0.0, 0.0]
+
+
 def test_traction_control_reads_only_what_the_sensors_measure():
     # The policy judges grip from encoders, pose and rates: never from the ground's
     # friction, a normal load or the true slip. The Measurement type has no such field, and

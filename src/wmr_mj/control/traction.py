@@ -90,6 +90,9 @@ class PaperTCParams(PaperParams):
         cap_min: the cap never goes below this, N m.
         skid_lowers_cap: whether a spin that begins while the body skids lowers the cap
             (false: it does not, see the module docstring; true: the former rule).
+        traction_floor: whether a spin's onset cap is never set below the torque that
+            carried the traction the pose rates showed along the heading (see the module
+            docstring); false: the cap is ``backoff`` times the torque average alone.
     """
 
     slip_bound: float = 0.5
@@ -104,6 +107,7 @@ class PaperTCParams(PaperParams):
     cap_recovery: float = 5.0
     cap_min: float = 0.1
     skid_lowers_cap: bool = False
+    traction_floor: bool = True
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -124,6 +128,12 @@ class PaperTCParams(PaperParams):
             "skid_lowers_cap",
             "true or false",
             self.skid_lowers_cap,
+        )
+        require(
+            isinstance(self.traction_floor, bool),
+            "traction_floor",
+            "true or false",
+            self.traction_floor,
         )
 
 
@@ -162,6 +172,7 @@ class TractionGuard:
         cap_min = each("cap_min")
         self._cap_min = ops.where(cap_min < limit, cap_min, limit)  # min(cap_min, limit)
         self._skid_lowers = each("skid_lowers_cap")
+        self._floor = each("traction_floor")
         self._limit = limit
         self._min_speed = min_speed
         self.reset()
@@ -173,6 +184,7 @@ class TractionGuard:
         self.since: list[Value] = [math.inf, math.inf]  # periods since each wheel last spun
         self.cap: list[Value] = [self._limit, self._limit]
         self.mean_tau: list[Value] = [0.0, 0.0]  # 50 ms average of |applied torque|, N m
+        self.shown_tau: list[Value] = [0.0, 0.0]  # torque of the traction shown, N m (see feed)
 
     def observe(
         self, wheel: int, v_wheel: Value, v_ground: Value, skidding: Value = False
@@ -195,6 +207,8 @@ class TractionGuard:
         spin = count >= self._confirm
         cap = self.cap[wheel]
         onset = self._backoff * self.mean_tau[wheel]
+        shown = ops.where(self._floor, self.shown_tau[wheel], 0.0)
+        onset = ops.where(shown > onset, shown, onset)  # never below what the ground took
         lowered = ops.where(onset < cap, onset, cap)  # min(cap, onset)
         lowered = ops.where(lowered > self._cap_min, lowered, self._cap_min)  # max(cap_min, .)
         # a spin's onset is a traction measurement only while the body does not skid
@@ -208,6 +222,10 @@ class TractionGuard:
         recovered = ops.where(recovered < self._limit, recovered, self._limit)  # min(limit, .)
         self.cap[wheel] = ops.where(spin, cap, recovered)
         return ops.logical_not(spin) & (since > self._hold)
+
+    def show_traction(self, tau_L: Value, tau_R: Value) -> None:
+        """Set the torque (N m, >= 0) each wheel's traction, as the body shows it, needs."""
+        self.shown_tau = [tau_L, tau_R]
 
     def limit(self, wheel: int, tau: Value) -> Value:
         """Clip ``tau`` (N m) at the wheel's cap and fold it into the wheel's torque average."""
@@ -238,17 +256,25 @@ class TractionControl:
 
         self._r = gather([rb.r for rb in robots])
         self._b = gather([rb.b for rb in robots])
+        self._m = gather([rb.m for rb in robots])
+        self._I = gather([rb.I for rb in robots])
+        self._dt = control_dt
+        self._alpha = 1.0 - math.exp(-control_dt / 0.05)  # 50 ms, as the torque average
         limit = gather([rb.torque_limit for rb in robots])
         self.guard = TractionGuard(params, limit, control_dt, each("slip_min_speed"))
         self._skid_threshold = each("skid_threshold")
         self._blend_step = each("blend_rate") * control_dt
         self._compensate = each("compensate_slip")
         self._s_use: list[Value] = [0.0, 0.0]
+        self._last: tuple[Value, Value] | None = None  # last v_fwd (m/s), yaw rate (rad/s)
+        self._rates: tuple[Value, Value] = (0.0, 0.0)  # their 50 ms filtered derivatives
 
     def reset(self) -> None:
         """Start a run; no wheel spinning."""
         self.guard.reset()
         self._s_use = [0.0, 0.0]
+        self._last = None
+        self._rates = (0.0, 0.0)
 
     def feedback_slip(self, s_L: Value, s_R: Value, meas: Any) -> tuple[Value, Value]:
         """The trust-gated, rate-blended slip of each wheel (0 where not compensating)."""
@@ -258,6 +284,7 @@ class TractionControl:
         u = -meas.xdot * s + meas.ydot * c
         bw = b * meas.yaw_rate
         speed = ops.absolute(v_fwd)
+        self._show_traction(v_fwd, meas.yaw_rate)
         skidding = ops.absolute(u) > self._skid_threshold * ops.where(speed < 0.1, 0.1, speed)
         trust_L = self.guard.observe(0, r * meas.psi_L, v_fwd - bw, skidding)
         trust_R = self.guard.observe(1, r * meas.psi_R, v_fwd + bw, skidding)
@@ -266,6 +293,33 @@ class TractionControl:
         use_R = self._blend(1, ops.where(trust_R & calm, s_R, 0.0))
         comp = self._compensate
         return ops.where(comp, use_L, 0.0), ops.where(comp, use_R, 0.0)
+
+    def _show_traction(self, v_fwd: Value, yaw_rate: Value) -> None:
+        """Tell the guard the torque each wheel's traction needs, from the pose rates.
+
+        The ground's forces on the wheels, ``F_L + F_R = m dv/dt`` and
+        ``(F_R - F_L) b = I domega/dt`` (nominal ``m``, ``I``; derivatives over 50 ms, as
+        the torque average), times ``r``, and times the share of the body's acceleration
+        along its heading, ``|dv/dt| / |(dv/dt, v omega)|``: on a straight line all of the
+        friction is the drive's, in a turn a spinning wheel also takes the cornering force.
+        """
+        if self._last is not None:
+            k, a = self._alpha, self._alpha / self._dt
+            dv, dw = self._rates
+            last_v, last_w = self._last
+            self._rates = (
+                dv + a * (v_fwd - last_v) - k * dv,
+                dw + a * (yaw_rate - last_w) - k * dw,
+            )
+        self._last = (v_fwd, yaw_rate)
+        dv, dw = self._rates
+        lateral = v_fwd * yaw_rate
+        share = ops.absolute(dv) / ops.sqrt(dv * dv + lateral * lateral + 1e-12)
+        drive, turn = 0.5 * self._m * dv, self._I * dw / (2.0 * self._b)
+        scale = share * self._r
+        self.guard.show_traction(
+            scale * ops.absolute(drive - turn), scale * ops.absolute(drive + turn)
+        )
 
     def _blend(self, wheel: int, target: Value) -> Value:
         """Move the used slip of ``wheel`` toward ``target`` by at most one blend step."""
