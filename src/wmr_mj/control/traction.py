@@ -56,6 +56,12 @@ is meant to work (moderate slip) and stops it from feeding a spin:
    ``uncompensated``'s too, up to the cap found before the skid. A cap found outside a skid
    still holds during one: on Magic Formula tyres, whose grip falls past the peak, that
    bound is what keeps a sliding wheel from sliding further.
+   **The onset cap is never below the traction the body shows** (``traction_floor``): the
+   torque each wheel's share of ``m dv/dt`` and ``I domega/dt`` needs (pose rates, 50 ms),
+   scaled by the share of the acceleration along the heading (in a turn a spinning wheel
+   also takes the cornering force). The torque average lags a rising torque: on
+   ``wet_start`` it capped at 0.65 N m where the body showed 1.0 N m (+3.2 mm against
+   ``uncompensated``, -2.1 mm with the floor; docs/paper-tc.md).
 """
 
 from __future__ import annotations
