@@ -179,7 +179,7 @@ class TireContact:
     """
 
     def __init__(self, law: TyreLaw) -> None:
-        self.kind, self.law = law.kind, law
+        self.law = law
         n = len(law.c_k)
         self.ux = np.zeros((n, 2))
         self.uy = np.zeros((n, 2))

@@ -51,12 +51,16 @@ class FrictionSampler:
             need[members] = sub >= self._c2[members]
         changed = np.zeros_like(need)
         for i, j in zip(*np.nonzero(need), strict=True):
-            px, py = float(hx[i, j]), float(hy[i, j])
-            mu, clear = self._index[i].mu_and_clearance(px, py)
-            self._sx[i, j], self._sy[i, j], self._c2[i, j] = px, py, clear * clear
-            changed[i, j] = mu != self.mu[i, j]
-            self.mu[i, j] = mu
+            old = self.mu[i, j]
+            changed[i, j] = self._take(i, j, float(hx[i, j]), float(hy[i, j])) != old
         return changed
+
+    def _take(self, i: int, j: int, px: float, py: float) -> float:
+        """Sample member ``i``'s wheel ``j`` at ``(px, py)`` (m) and remember where; its mu."""
+        mu, clear = self._index[i].mu_and_clearance(px, py)
+        self._sx[i, j], self._sy[i, j], self._c2[i, j] = px, py, clear * clear
+        self.mu[i, j] = mu
+        return mu
 
     def sample_wheel(self, i: int, j: int, px: float, py: float) -> float:
         """:meth:`sample` of member ``i``'s wheel ``j`` at ``(px, py)`` (m), on floats: its ``mu``.
@@ -65,9 +69,7 @@ class FrictionSampler:
         """
         dx, dy = px - float(self._sx[i, j]), py - float(self._sy[i, j])
         if dx * dx + dy * dy >= float(self._c2[i, j]):  # x * x: numpy's square of an array
-            mu, clear = self._index[i].mu_and_clearance(px, py)
-            self._sx[i, j], self._sy[i, j], self._c2[i, j] = px, py, clear * clear
-            self.mu[i, j] = mu
+            return self._take(i, j, px, py)
         return float(self.mu[i, j])
 
     def forget(self, members: Sequence[int] | np.ndarray) -> None:

@@ -107,8 +107,6 @@ class MujocoPlant:
         self._mu = self.friction.mu[0].tolist()
         forces = b.stepper.forces[0].tolist()
         self._forces = (forces[0][0], forces[1][0], forces[0][1], forces[1][1])  # x_L x_R y_L y_R
-        left = self.body_ids["wheel_L"]
-        self._wheel_rows = slice(left, left + 2) if self.body_ids["wheel_R"] == left + 1 else None
 
     # ---------------------------------------------------------------- state on floats
 
@@ -312,7 +310,7 @@ class MujocoPlant:
         """
         law, fr, m, d = self._law, self.friction, self.model, self.data
         assert law is not None
-        sd, xfrc, rows = d.sensordata, d.xfrc_applied, self._wheel_rows
+        sd, set_wrench = d.sensordata, self.worlds.set_wrench
         t_L, t_R = self._touch
         ux, uy, mu, wv = self._ux, self._uy, self._mu, self._wv
         r, dt, patchy = self._r, self.physics_dt, self._patchy
@@ -339,11 +337,7 @@ class MujocoPlant:
                 )
                 fsum[j] += F_x
                 fsum[2 + j] += F_y
-            if rows is None:
-                xfrc[self.body_ids["wheel_L"]] = wrench[0]
-                xfrc[self.body_ids["wheel_R"]] = wrench[1]
-            else:
-                xfrc[rows] = wrench
+            set_wrench(0, wrench)
             mujoco.mj_step(m, d)
             fz = (float(sd[t_L]), float(sd[t_R]))
             sums[0] += fz[0]

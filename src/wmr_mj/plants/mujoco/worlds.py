@@ -212,7 +212,7 @@ class Worlds:
         pf[self._pairs[side], 0] = mu
         pf[self._pairs[side], 1] = mu
 
-    def set_wrench(self, i: int, wrench: np.ndarray) -> None:
+    def set_wrench(self, i: int, wrench: np.ndarray | Sequence[Sequence[float]]) -> None:
         """Apply world wrenches (2, 6) to member ``i``'s wheel bodies for the next step."""
         self._xfrc[i][self._wheel_bodies] = wrench
 
