@@ -197,3 +197,24 @@ def test_suite_scenarios_must_be_a_list(tmp_path, capsys):
     f.write_text('[s]\nscenarios = "dry_circle"\n')
     assert main(["compare", "--suite", "s", "--suites-file", str(f)]) == 2
     assert "s.scenarios: expected a list" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    "data",
+    [bytes(range(256)), b"\x89PNG\r\n\x1a\n\x00\x00\x00\rIHDR", b"[s]\nscenarios = [\xff]\n"],
+    ids=["all-bytes", "png", "bad-utf8-in-toml"],
+)
+def test_a_binary_suites_file_is_bad_input(data, tmp_path, capsys):
+    f = tmp_path / "suites.toml"
+    f.write_bytes(data)
+    assert main(["compare", "--suite", "s", "--suites-file", str(f)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"wmr-mj: error: {f}: cannot read: expected UTF-8 text"), err
+    assert len(err.strip().splitlines()) == 1 and "Traceback" not in err
+
+
+def test_a_suites_file_that_is_a_folder_is_bad_input(tmp_path, capsys):
+    (tmp_path / "suites.toml").mkdir()
+    assert main(["compare", "--suite", "s", "--suites-file", str(tmp_path / "suites.toml")]) == 2
+    err = capsys.readouterr().err
+    assert "suites.toml" in err and len(err.strip().splitlines()) == 1, err

@@ -21,13 +21,13 @@ expectations, each with a ``why``. One expectation is one of:
 from __future__ import annotations
 
 import math
-import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
 from typing import Any
 
+from ..config.schema import read_toml
 from ..errors import InputError
 from ..metrics import METRIC_NAMES
 from ..scenario import to_dataclass
@@ -220,10 +220,7 @@ def load_suite(name: str, path: Path | None = None) -> Suite:
     """
     path = path or suites_file()
     file = path.name
-    try:
-        raw = tomllib.loads(path.read_text(encoding="utf-8"))
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(f"{path}: not valid TOML: {exc}") from None
+    raw = read_toml(path)
     if name not in raw:
         raise InputError(f"{file}: unknown suite {name!r}; expected one of: {', '.join(raw)}")
     t: SuiteTable = to_dataclass(SuiteTable, raw[name], name, file)
