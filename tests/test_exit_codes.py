@@ -288,3 +288,58 @@ def test_sigterm_to_the_parent_alone_stops_its_workers(tmp_path):
     assert err.strip().splitlines()[-1] == "wmr-mj: terminated", err
     assert survivors == [], "a worker outlived the command"
     assert not (tmp_path / "c.json").exists()
+
+
+@pytest.fixture(scope="module")
+def compiled_env(tmp_path_factory):
+    """The environment of an installed command: byte code cached (pip compiles it)."""
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+    env.update(MUJOCO_GL="egl", PYTHONPYCACHEPREFIX=str(tmp_path_factory.mktemp("pycache")))
+    subprocess.run([WMR_MJ, "list"], env=env, capture_output=True, check=True, timeout=120)
+    return env
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("delay", [0.015, 0.03, 0.05, 0.075, 0.1])
+def test_sigint_in_the_first_tenth_of_a_second_is_exit_130_without_a_traceback(
+    delay, compiled_env, tmp_path
+):
+    # The moments count from the end of the interpreter's own start-up (its `site` import,
+    # which Python reports under PYTHONPROFILEIMPORTTIME): before it no line of the program
+    # has run. The command is behind its own handler a few milliseconds later (the package's
+    # and the command's first modules), not after the ~0.1 s of importing every command.
+    proc = subprocess.Popen(
+        [WMR_MJ, "run", "dry_circle", "--set", "duration=200", "--no-rrd"],
+        cwd=tmp_path,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env={**compiled_env, "PYTHONPROFILEIMPORTTIME": "1"},
+    )
+    assert proc.stderr is not None
+    head = []
+    for line in proc.stderr:
+        head.append(line)
+        if line.rstrip().endswith("| site"):
+            break
+    time.sleep(delay)
+    proc.send_signal(signal.SIGINT)
+    _, rest = proc.communicate(timeout=120)
+    err = "".join(line for line in head + rest.splitlines(True) if "import time:" not in line)
+    assert proc.returncode == 130, (proc.returncode, err)
+    assert "Traceback" not in err and "KeyboardInterrupt" not in err, err
+    assert err.strip().splitlines()[-1] == "wmr-mj: interrupted", err
+
+
+def test_the_command_imports_none_of_its_commands_before_its_signal_handler():
+    # What the console script runs before cli.entry sets its handler: the package, cli and
+    # cli.main, which must stay small (each command's module is imported inside main()), and
+    # no typing, enum (signal's) or numpy.
+    code = (
+        "import sys; before = set(sys.modules); import wmr_mj.cli.entry; "
+        "print(' '.join(sorted(set(sys.modules) - before)))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    ours = [m for m in out.stdout.split() if m.startswith("wmr_mj")]
+    assert ours == ["wmr_mj", "wmr_mj.cli", "wmr_mj.cli.entry", "wmr_mj.cli.main", "wmr_mj.errors"]
+    assert not {"typing", "enum", "signal", "numpy"} & set(out.stdout.split()), out.stdout

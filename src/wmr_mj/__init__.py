@@ -18,12 +18,13 @@ command's own handler, not a traceback from inside an import.
 from __future__ import annotations
 
 import importlib
-import importlib.util
-from typing import TYPE_CHECKING, Any
 
 from .errors import InputError, ParamError, WmrError
 
+TYPE_CHECKING = False  # typing itself is not imported before the command's signal handlers
 if TYPE_CHECKING:
+    from typing import Any
+
     from .control.registry import controllers
     from .control.registry import register as register_controller
     from .experiments.ensemble import ensemble
@@ -55,7 +56,9 @@ def __getattr__(name: str) -> Any:
         value = getattr(module, _RENAMED.get(name, name))
         globals()[name] = value
         return value
-    if importlib.util.find_spec(f"{__name__}.{name}") is not None:  # a submodule: wmr_mj.sim
+    from importlib.util import find_spec
+
+    if find_spec(f"{__name__}.{name}") is not None:  # a submodule: wmr_mj.sim
         return importlib.import_module(f".{name}", __name__)
     raise AttributeError(f"module 'wmr_mj' has no attribute {name!r}")
 

@@ -6,7 +6,9 @@ parent intact (``concurrent.futures`` pickles exceptions).
 
 from __future__ import annotations
 
-from typing import Any
+TYPE_CHECKING = False  # typing is not imported before the command's signal handlers
+if TYPE_CHECKING:
+    from typing import Any
 
 
 class WmrError(Exception):

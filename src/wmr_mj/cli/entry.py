@@ -8,20 +8,22 @@ process with 130 or 143 and one line, instead of a traceback from inside an impo
 
 from __future__ import annotations
 
+# The C module under ``signal``: ``signal`` itself imports ``enum`` first, 10 to 20 ms of
+# Python in which a Ctrl-C would still be a KeyboardInterrupt traceback.
+import _signal
 import os
-import signal
 
 
 def _early(signum: int, frame: object) -> None:
-    word = b"interrupted" if signum == signal.SIGINT else b"terminated"
+    word = b"interrupted" if signum == _signal.SIGINT else b"terminated"
     os.write(2, b"wmr-mj: " + word + b"\n")
     os._exit(128 + signum)
 
 
-for _sig in (signal.SIGINT, signal.SIGTERM):
+for _sig in (_signal.SIGINT, _signal.SIGTERM):
     # A signal the parent ignores stays ignored (a background job of a script, nohup).
-    if signal.getsignal(_sig) is not signal.SIG_IGN:
-        signal.signal(_sig, _early)
+    if _signal.getsignal(_sig) != _signal.SIG_IGN:
+        _signal.signal(_sig, _early)
 
 
 def main() -> int:

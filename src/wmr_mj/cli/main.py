@@ -6,21 +6,24 @@ input; 3 an internal error (a bug); 130 interrupted; 143 terminated.
 
 from __future__ import annotations
 
-import argparse
 import sys
-from collections.abc import Sequence
 
-from .common import Parser, run_guarded
-from .compare import add_compare_parser
-from .listing import add_list_parser
-from .paper import add_paper_parser
-from .run import add_run_parser
-from .view import add_view_parser
-from .watch import default_gl
+TYPE_CHECKING = False  # typing itself is not imported before the signal handlers are set
+if TYPE_CHECKING:
+    import argparse
+    from collections.abc import Sequence
 
 
 def make_parser() -> argparse.ArgumentParser:
     """The argument parser of ``wmr-mj``."""
+    from .common import Parser
+    from .compare import add_compare_parser
+    from .listing import add_list_parser
+    from .paper import add_paper_parser
+    from .run import add_run_parser
+    from .sweep import add_sweep_parser
+    from .view import add_view_parser
+
     parser = Parser(
         prog="wmr-mj",
         description=__doc__.splitlines()[0].replace("``", ""),  # plain text in --help
@@ -33,14 +36,14 @@ def make_parser() -> argparse.ArgumentParser:
     add_list_parser(sub)
     add_view_parser(sub)
     add_compare_parser(sub)
-    from .sweep import add_sweep_parser
-
     add_sweep_parser(sub)
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``wmr-mj``; returns the exit code."""
+    from .common import run_guarded
+    from .watch import default_gl
 
     def body() -> int:
         default_gl()  # before mujoco is imported: frames render headless too
