@@ -31,10 +31,10 @@ from pathlib import Path
 from typing import Any
 
 from .config.checks import check_scenario
+from .config.ensemble import EnsembleParams
 from .config.schema import apply_overrides, convert, parse_set, plain, to_dataclass
 from .control import registry
 from .errors import InputError
-from .experiments.ensemble import EnsembleParams
 from .plants.terrain import Terrain
 from .sensors import SensorParams
 from .types import Pose, RobotParams
@@ -126,7 +126,7 @@ class Scenario:
         true_robot: the robot the plant simulates when it differs from ``robot``, the one the
             controllers nominally know (an ensemble member's perturbed mass and inertia); None
             means the same robot. Not a TOML key.
-        ensemble: members and perturbations (:mod:`wmr_mj.experiments.ensemble`).
+        ensemble: members and perturbations (:mod:`wmr_mj.config.ensemble`).
         member: which member of the ensemble this is (0: the nominal scenario). Not a TOML
             key.
     """

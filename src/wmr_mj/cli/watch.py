@@ -231,7 +231,7 @@ def make_camera(camera: CameraRequest, scenario: Scenario, controller: str) -> C
     from ..sim import Run
     from ..viz.camera import CameraObserver
     from ..viz.layout import extent, plan
-    from ..viz.live import reference_trace
+    from ..viz.scene import reference_trace
 
     (group,) = plan([Run(scenario, controller, reference_trace(scenario))])
     return CameraObserver(
@@ -284,7 +284,7 @@ def watching(
         from ..sim import Run
         from ..viz.camera import CameraObserver
         from ..viz.layout import extent, plan
-        from ..viz.live import reference_trace
+        from ..viz.scene import reference_trace
 
         (group,) = plan([Run(scenario, controller, reference_trace(scenario))])
         w.camera = CameraObserver(

@@ -3,7 +3,6 @@
 Library code only (no argparse): ``ensemble`` expands a scenario into its members,
 ``engine`` maps work over processes, ``statistics`` summarises members and pairs of
 controllers, ``results`` builds the compare JSON, ``suites`` loads and checks the gates,
-``report`` writes the tables. This package's ``__init__`` imports nothing, so that
-``wmr_mj.scenario`` can import :class:`~wmr_mj.experiments.ensemble.EnsembleParams`
-without a cycle.
+``report`` writes the tables. The ``[ensemble]`` table itself is configuration
+(:mod:`wmr_mj.config.ensemble`).
 """

@@ -27,11 +27,11 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+from ..config.ensemble import EnsembleParams
 from ..config.schema import read_toml
 from ..errors import InputError
 from ..metrics import METRIC_NAMES
 from ..scenario import to_dataclass
-from .ensemble import EnsembleParams
 from .results import PAIRED_METRICS, SUMMARY_METRICS
 
 DEFAULT_CONTROLLERS = ("paper", "paper_tc", "uncompensated", "no_dob", "kanayama_pi")

@@ -39,6 +39,7 @@ from .entities import (
     time_of,
 )
 from .layout import PANELS, camera_path, extent, plan
+from .scene import reference_trace
 
 if TYPE_CHECKING:
     from ..scenario import Scenario
@@ -158,20 +159,6 @@ class LiveSession:
         except RuntimeError as exc:
             first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
             print(f"wmr-mj: warning: the live stream was cut: {first}", file=sys.stderr)
-
-
-def reference_trace(scenario: Scenario, spacing: float = 0.02) -> dict[str, np.ndarray]:
-    """The reference path ``t, x_r, y_r`` sampled every ``spacing`` s over the scenario."""
-    from ..reference import make_reference
-
-    ref = make_reference(scenario.reference)
-    t = np.arange(0.0, scenario.duration + 0.5 * spacing, spacing)
-    samples = [ref.at(float(ti)) for ti in t]
-    return {
-        "t": t,
-        "x_r": np.array([s.x_r for s in samples]),
-        "y_r": np.array([s.y_r for s in samples]),
-    }
 
 
 class LiveObserver:

@@ -1,7 +1,8 @@
-"""Additions to a MuJoCo scene that the model does not hold: the reference path.
+"""The reference path: sampled over a scenario, and drawn into a MuJoCo scene.
 
-Both the offscreen camera and the interactive viewer draw the reference path as thin flat
-capsules just above the floor, so the rendered frames show where the robot should drive.
+The live stream plots the sampled path; the offscreen camera and the interactive viewer
+draw it as thin flat capsules just above the floor, so the rendered frames show where the
+robot should drive.
 """
 
 from __future__ import annotations
@@ -24,10 +25,22 @@ PATH_SPACING_S = 0.05
 """Time between two points of the drawn path, s of the reference."""
 
 
+def reference_trace(scenario: Scenario, spacing: float = 0.02) -> dict[str, np.ndarray]:
+    """The reference path ``t, x_r, y_r`` sampled every ``spacing`` s over the scenario."""
+    from ..reference import make_reference
+
+    ref = make_reference(scenario.reference)
+    t = np.arange(0.0, scenario.duration + 0.5 * spacing, spacing)
+    samples = [ref.at(float(ti)) for ti in t]
+    return {
+        "t": t,
+        "x_r": np.array([s.x_r for s in samples]),
+        "y_r": np.array([s.y_r for s in samples]),
+    }
+
+
 def path_points(scenario: Scenario, spacing: float = PATH_SPACING_S) -> np.ndarray:
     """The reference path ``(N, 3)``, m, sampled every ``spacing`` s, at :data:`PATH_Z`."""
-    from .live import reference_trace
-
     tr = reference_trace(scenario, spacing)
     x, y = tr["x_r"], tr["y_r"]
     ok = np.isfinite(x) & np.isfinite(y)
