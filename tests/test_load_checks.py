@@ -1,8 +1,8 @@
 """The validation layer: every check made at load, named by dotted key, one line, exit 2.
 
-The checks that the plant or a controller repeats when built are tested against the built
-object on both sides of their boundary, so the load-time copy cannot drift from the law it
-guards. Errors cross worker processes intact.
+The constraints the plant or a controller declares, and checks again when built, are tested
+against the built object on both sides of their boundary: load and constructor call the one
+declaration. Errors cross worker processes intact.
 """
 
 from __future__ import annotations
@@ -19,6 +19,7 @@ from wmr_mj.config import checks, scale
 from wmr_mj.control import registry
 from wmr_mj.errors import InputError, OutputError, ParamError, WmrError
 from wmr_mj.plants.mujoco import MujocoParams, MujocoPlant
+from wmr_mj.plants.mujoco.model import spin_mass, wheel_geometry, wheels_yaw
 from wmr_mj.plants.terrain import Terrain
 from wmr_mj.types import Pose, RobotParams
 
@@ -53,7 +54,7 @@ LATE_OR_MISSING = [
     ("plant.mujoco.iterations=10000000000000", "iterations: expected a number of magnitude"),
     ("robot.m=1" + "0" * 400, "robot.m: expected a number of magnitude <= 1e+12"),
     ("controller.open_loop.torque_L=nan", "controller.open_loop.torque_L: expected a finite"),
-    ("plant.control_dt=0.0025", "plant.control_dt: expected a whole multiple"),
+    ("plant.control_dt=0.0025", "plant.control_dt: expected a whole multiple (>= 1) of physics"),
     ("duration=0.001; eval_window=[0.0, 1.0]", "duration: expected at least one control period"),
 ]
 NAMES = [
@@ -134,7 +135,7 @@ def _load_accepts(overrides: dict, key: str | None = None) -> bool:
 
 @pytest.mark.parametrize("side", [0.999, 1.001])
 def test_inertia_bound_is_the_plants(side):
-    bound = checks.wheels_yaw(RobotParams())
+    bound = wheels_yaw(RobotParams())
     robot = RobotParams(I=side * bound)
     assert _load_accepts({"robot.I": robot.I}) == _plant_accepts(robot, MujocoParams(), 1e-3)
     assert _load_accepts({"robot.I": robot.I}) == (side > 1)
@@ -142,7 +143,7 @@ def test_inertia_bound_is_the_plants(side):
 
 @pytest.mark.parametrize("side", [0.999, 1.001])
 def test_track_bound_is_the_plants(side):
-    b = side * 2 * checks.wheel_geometry()[1]
+    b = side * 2 * wheel_geometry()[1]
     robot = RobotParams(b=b, I=40.0)
     ok = _load_accepts({"robot.b": b, "robot.I": 40.0}, "robot.b")
     assert ok == _plant_accepts(robot, MujocoParams(), 1e-3) == (side > 1)
@@ -163,7 +164,9 @@ def test_relaxation_bound_is_the_plants(side):
     s = wmr_mj.load_scenario(
         "dry_circle", {"plant.mujoco.tire": "fiala", "plant.mujoco.wheel_armature": 0.02}
     )
-    sigma = side * checks.shortest_relaxation(s)
+    # The spring c_kappa m g / sigma_x against the spin inertia: omega_n dt <= 0.7.
+    k, m, dt = base.tire_slip_stiffness, s.robot.m, s.plant.physics_dt
+    sigma = side * k * m * 9.81 * (dt / 0.7) ** 2 / spin_mass(s.robot, base)
     params = MujocoParams(tire="fiala", wheel_armature=0.02, tire_relaxation_x=sigma)
     over = {
         "plant.mujoco.tire": base.tire,

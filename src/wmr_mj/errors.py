@@ -28,6 +28,33 @@ class InputError(WmrError):
     """
 
 
+class ArgumentError(InputError):
+    """A bad argument of a library function, named by its parameter (``workers``, ``chunk``).
+
+    The CLI names its option instead (``--workers``: the parameter's name with ``--`` before
+    it and ``-`` for ``_``).
+
+    Args:
+        param: the parameter's name.
+        detail: what was wrong, e.g. ``"expected an integer >= 1, got 0"``.
+    """
+
+    def __init__(self, param: str, detail: str) -> None:
+        self.param = param
+        self.detail = detail
+        super().__init__(f"{param}: {detail}")
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        return (type(self), (self.param, self.detail))
+
+
+class WmrWarning(UserWarning):
+    """Input this package accepts but thinks a mistake (a key the chosen settings ignore).
+
+    The CLI prints it as one line ``wmr-mj: warning: ...``.
+    """
+
+
 class OutputError(WmrError):
     """An output that cannot be written (a full disk, a read-only folder); exit code 2."""
 

@@ -96,6 +96,17 @@ class ReferenceParams:
         segments = self._normalised_segments()
         object.__setattr__(self, "segments", segments)
 
+    def ignored(self) -> dict[str, str]:
+        """The keys this kind of reference does not use, each with the setting that says so."""
+        used = {
+            "circle": ("v", "omega"),
+            "line": ("v",),
+            "figure_eight": ("eight_size", "eight_period"),
+            "profile": ("segments",),
+        }[self.kind]
+        own = ("v", "omega", "eight_size", "eight_period", "segments")
+        return {k: f"reference.kind = {self.kind!r}" for k in own if k not in used}
+
     def _normalised_segments(self) -> tuple[Segment, ...]:
         expected = "a non-empty list of [t_start, v, omega] with finite numbers"
         raw = self.segments

@@ -1,25 +1,26 @@
 """Every check that can be made from a scenario, as one table run at load.
 
 Each :class:`Check` names a dotted key (``*`` stands for every controller, ``[*]`` for every
-list item), a predicate and what was expected; the first failing one is reported as one line
-``FILE: KEY: expected WHAT, got VALUE``. Single-field ranges of a component's own parameters
-stay in its dataclass (``__post_init__``); this table holds what relates fields to each other
-or to the physics (the observer gain and the control period, time constants and the physics
-step, the robot's inertia and its wheels), what no dataclass says (names, finiteness of
-untyped fields, sensor rates) and the scale guards (:mod:`.scale`). Several checks repeat one
-that the plant or a controller makes again when it is built; those late copies can go.
+list item), a predicate and what was expected; each :class:`Rule` runs a constraint that the
+layer owning it declares as a function raising :class:`~wmr_mj.errors.ParamError` (the MuJoCo
+plant's step, time constants, robot and tyre; the observer gains; the control period in
+physics steps), the same function that the plant or the controller calls when it is built.
+The first failure is reported as one line ``FILE: KEY: expected WHAT, got VALUE``.
+Single-field ranges of a component's own parameters stay in its dataclass
+(``__post_init__``); this table holds what relates fields to each other or to the physics,
+what no dataclass says (names, finiteness of untyped fields, sensor rates) and the scale
+guards (:mod:`.scale`).
 """
 
 from __future__ import annotations
 
 import functools
-import math
 import re
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, fields, is_dataclass
 from typing import Any
 
-from ..errors import InputError
+from ..errors import InputError, ParamError
 from . import scale
 from .schema import check_number
 
@@ -63,6 +64,22 @@ class Check:
     when: Callable[[Any], bool] = lambda s: True
 
 
+@dataclass(frozen=True)
+class Rule:
+    """A constraint declared by its owner: ``check`` raises ParamError for what it refuses.
+
+    ``at`` is the dotted path of the object handed to ``check`` (``*`` and ``[*]`` as in
+    :class:`Check`); the key reported is ``key`` if given, else ``at``'s concrete path and
+    the ParamError's own key (``plant.mujoco`` + ``contact_timeconst``); ``plant_robot``
+    (the robot the plant simulates: a member's true robot) is reported as ``robot``.
+    """
+
+    at: str
+    check: Callable[[Ctx], None]
+    when: Callable[[Any], bool] = lambda s: True
+    key: str | None = None
+
+
 def _children(obj: Any, part: str) -> Iterator[tuple[str, Any, Any]]:
     """``(name, value, owner)`` of ``obj``'s child ``part`` (``*``: every child)."""
     if type(obj).__name__ == "ControllerConfig":  # controller.<name>: that one's parameters
@@ -77,6 +94,8 @@ def _children(obj: Any, part: str) -> Iterator[tuple[str, Any, Any]]:
         yield from ((k, v, obj) for k, v in items.items())
     elif part in items:
         yield part, items[part], obj
+    elif isinstance(getattr(type(obj), part, None), property):  # plant_robot
+        yield part, getattr(obj, part), obj
 
 
 def lookup(s: Any, key: str) -> Iterator[tuple[str, Any, Any]]:
@@ -104,76 +123,25 @@ def _numbers(obj: Any, key: str) -> Iterator[tuple[str, float]]:
             yield from _numbers(value, f"{key}{sep}{child}")
 
 
-@functools.cache
-def wheel_geometry() -> tuple[float, float]:
-    """``(wheel mass fraction, wheel half width m)`` of the bundled MJCF robot."""
-    from importlib import resources
-
-    import mujoco
-
-    xml = (resources.files("wmr_mj") / "assets" / "wmr.xml").read_text(encoding="utf-8")
-    spec = mujoco.MjSpec.from_string(xml)
-    wheel, chassis = spec.body("wheel_L"), spec.body("chassis")
-    frac = wheel.mass / (chassis.mass + 2 * wheel.mass)
-    return float(frac), float(spec.geom("wheel_L").size[1])
-
-
-def wheels_yaw(robot: Any) -> float:
-    """Yaw inertia the two wheels take of ``robot.I`` in the MuJoCo model, kg m^2."""
-    frac, hw = wheel_geometry()
-    m_w = frac * robot.m
-    return 2 * (m_w * robot.b**2 + m_w * (3 * robot.r**2 + 4 * hw * hw) / 12)
-
-
-def shortest_relaxation(s: Any) -> float:
-    """Shortest ``tire_relaxation_x`` whose contact spring the physics step resolves, m.
-
-    The spring ``c_kappa m g / sigma_x`` against the wheel's spin inertia at its rim must have
-    ``omega_n physics_dt <= 0.7`` (it is integrated explicitly).
-    """
-    p, robot, dt = s.plant.mujoco, s.plant_robot, s.plant.physics_dt
-    m_w = wheel_geometry()[0] * robot.m
-    spin_mass = (0.5 * m_w * robot.r**2 + p.wheel_armature) / robot.r**2
-    return p.tire_slip_stiffness * robot.m * 9.81 * (dt / 0.7) ** 2 / spin_mass
-
-
-def _observer_floor(c: Ctx, which: str) -> float:
-    """Smallest estimate (m or I) the adaptive law can reach: the observer's pole bound."""
-    from ..control.adaptive import outer_bounds
-
-    lo, hi = c.owner.m_bounds_rel if which == "m" else c.owner.I_bounds_rel
-    nominal = c.s.robot.m if which == "m" else c.s.robot.I
-    return outer_bounds(lo * nominal, hi * nominal)[0]
-
-
 @functools.lru_cache(maxsize=64)
 def compile_error(robot: Any, params: Any, physics_dt: float) -> str | None:
     """MuJoCo's complaint about the model of ``robot`` (on flat ground), or None if it builds.
 
-    The robot is built by the plant's own :func:`build_model`, so whatever MuJoCo's compiler
-    refuses (a body's mass or inertia under ``mjMINVAL``, for one) is found at load. Friction
-    patches are visual geoms only and are left out: they cost compile time, not validity.
+    The robot is built by the plant's own :func:`~wmr_mj.plants.mujoco.build_model`, so
+    whatever MuJoCo's compiler refuses (a body's mass or inertia under ``mjMINVAL``, for one)
+    is found at load. Patches and textures are left out: they cost compile time, not validity.
     """
-    import importlib
-
-    from ..errors import ParamError
+    from ..plants.mujoco import build_model
     from ..plants.terrain import Terrain
 
-    build = importlib.import_module("wmr_mj.plants.mujoco").build_model
     try:
-        build(robot, Terrain(), params, physics_dt)
+        build_model(robot, Terrain(), params, physics_dt, textures=False)
     except ParamError as exc:
         return str(exc)
     except ValueError as exc:  # MuJoCo's compiler
         lines = str(exc).strip().splitlines() or [type(exc).__name__]
         return lines[0].removeprefix("Error: ")
     return None
-
-
-def _max_physics_dt() -> float:
-    import importlib
-
-    return float(importlib.import_module("wmr_mj.plants.mujoco").MAX_PHYSICS_DT)
 
 
 def _mujoco(s: Any) -> bool:
@@ -184,14 +152,55 @@ def _dt(c: Ctx) -> float:
     return float(c.s.plant.physics_dt)
 
 
-def _multiple(c: Ctx) -> bool:
-    ratio = c.value / c.s.plant.physics_dt
-    if not math.isfinite(ratio):
-        return False
-    return round(ratio) >= 1 and abs(ratio - round(ratio)) <= 1e-9 * max(1.0, ratio)
+def _control_period(c: Ctx) -> None:
+    from ..plants.timing import whole_steps
+
+    whole_steps(c.value, c.s.plant.physics_dt)
 
 
-CHECKS: tuple[Check, ...] = (
+def _physics_step(c: Ctx) -> None:
+    from ..plants.mujoco.params import check_step
+
+    check_step(c.value)
+
+
+def _time_constants(c: Ctx) -> None:
+    from ..plants.mujoco.params import check_time_constants
+
+    check_time_constants(c.value, _dt(c))
+
+
+def _robot(c: Ctx) -> None:
+    from ..plants.mujoco.model import check_robot
+
+    check_robot(c.value)
+
+
+def _compiles(c: Ctx) -> None:
+    why = compile_error(c.value, c.s.plant.mujoco, _dt(c))
+    if why is not None:
+        raise ParamError("", f"a robot MuJoCo can build (MuJoCo: {why})", c.value)
+
+
+def _tyre(c: Ctx) -> None:
+    from ..plants.mujoco.contact import check_stiffness
+    from ..plants.mujoco.model import spin_mass
+
+    p, robot = c.value, c.s.plant_robot
+    if p.tire != "coulomb":
+        why = check_stiffness(p, spin_mass(robot, p), robot.m, _dt(c))
+        if why:
+            raise ParamError("tire_relaxation_x", why, p.tire_relaxation_x)
+
+
+def _observer(c: Ctx) -> None:
+    from ..control.paper import PaperParams, check_observer_gains
+
+    if isinstance(c.value, PaperParams):
+        check_observer_gains(c.value, c.s.robot, c.s.plant.control_dt)
+
+
+CHECKS: tuple[Check | Rule, ...] = (
     # Names and single values the top level owns.
     Check("name", lambda c: is_stem(c.value),
           f"a file stem: 1 to {MAX_NAME_BYTES} bytes, no '/', '\\', control character, "
@@ -213,71 +222,82 @@ CHECKS: tuple[Check, ...] = (
     Check("plant.physics_dt", lambda c: scale.physics_steps(c.s) <= scale.MAX_PHYSICS_STEPS,
           lambda c: f"a step giving at most {scale.MAX_PHYSICS_STEPS:.0e} physics steps "
           f"(got {scale.physics_steps(c.s):.3g} over duration {c.s.duration} s)"),
-    Check("plant.control_dt", _multiple,
-          lambda c: f"a whole multiple of plant.physics_dt ({c.s.plant.physics_dt})"),
+    Rule("plant.control_dt", _control_period, key="plant.control_dt"),
     Check("duration", lambda c: c.value >= c.s.plant.control_dt,
           lambda c: f"at least one control period ({c.s.plant.control_dt} s)"),
-    # The MuJoCo plant (its constructor and build_spec check these again when built).
-    Check("plant.physics_dt", lambda c: c.value <= _max_physics_dt(),
-          lambda c: f"a step in (0, {_max_physics_dt()}] s for the MuJoCo plant", _mujoco),
-    Check("plant.mujoco.contact_timeconst", lambda c: c.value >= 2 * _dt(c),
-          lambda c: f"at least two physics steps ({2 * _dt(c)} s)", _mujoco),
-    Check("plant.mujoco.friction_timeconst", lambda c: c.value >= 2 * _dt(c),
-          lambda c: f"at least two physics steps ({2 * _dt(c)} s)", _mujoco),
-    Check("robot.b", lambda c: c.value > 2 * wheel_geometry()[1],
-          lambda c: f"a half track > {2 * wheel_geometry()[1]} m (the wheel width)", _mujoco),
-    Check("robot.I", lambda c: c.value > wheels_yaw(c.s.robot),
-          lambda c: f"a yaw inertia > {wheels_yaw(c.s.robot):.4g} kg m^2 (the wheels' own "
-          f"share at m = {c.s.robot.m}, b = {c.s.robot.b}, r = {c.s.robot.r})", _mujoco),
-    Check("robot", lambda c: compile_error(c.s.plant_robot, c.s.plant.mujoco, _dt(c)) is None,
-          lambda c: "a robot MuJoCo can build (MuJoCo: "
-          f"{compile_error(c.s.plant_robot, c.s.plant.mujoco, _dt(c))})", _mujoco),
-    Check("plant.mujoco.tire_relaxation_x",
-          lambda c: c.owner.tire == "coulomb" or c.value >= shortest_relaxation(c.s),
-          lambda c: f"a relaxation length >= {shortest_relaxation(c.s):.4g} m at physics_dt = "
-          f"{c.s.plant.physics_dt} s (a stiffer contact needs a shorter step)", _mujoco),
+    # The MuJoCo plant: what its constructor and build_spec check, declared there.
+    Rule("plant.physics_dt", _physics_step, _mujoco, key="plant.physics_dt"),
+    Rule("plant.mujoco", _time_constants, _mujoco),
+    Rule("plant_robot", _robot, _mujoco),
+    Rule("plant_robot", _compiles, _mujoco, key="robot"),
+    Rule("plant.mujoco", _tyre, _mujoco),
     # Sensors: the hold between samples is 1 / (rate control_dt) periods; a tiny rate
     # overflows it.
     Check("sensors.rate", lambda c: c.value == 0 or c.value >= MIN_SENSOR_RATE,
           f"0 (every control period) or a rate >= {MIN_SENSOR_RATE:g} Hz"),
-    # Controllers (their constructors check the observer again when built).
-    Check("controller.*.l1",
-          lambda c: not c.owner.use_observer
-          or c.value * c.s.plant.control_dt < _observer_floor(c, "m"),
-          lambda c: f"l * control_dt < {_observer_floor(c, 'm'):.4g} (the smallest reachable "
-          "estimate) so the discrete observer converges"),
-    Check("controller.*.l2",
-          lambda c: not c.owner.use_observer
-          or c.value * c.s.plant.control_dt < _observer_floor(c, "I"),
-          lambda c: f"l * control_dt < {_observer_floor(c, 'I'):.4g} (the smallest reachable "
-          "estimate) so the discrete observer converges"),
+    # Controllers: the observer gains against the control period, as the constructors check.
+    Rule("controller.*", _observer),
 )  # fmt: skip
 """The checks, in the order they run: the first failure is the one reported."""
+
+
+def _got(value: Any) -> str:
+    got = repr(list(value) if isinstance(value, tuple) else value)
+    return got if len(got) <= 80 else f"{got[:60]}... ({len(got)} characters)"
+
+
+def _shown(key: str) -> str:
+    """The scenario key of a concrete path: a member's ``true_robot`` is its ``robot``."""
+    for alias in ("true_robot", "plant_robot"):
+        if key == alias or key.startswith((f"{alias}.", f"{alias}[")):
+            return "robot" + key[len(alias) :]
+    return key
+
+
+def _failure(check: Check | Rule, ctx: Ctx, key: str) -> tuple[str, str, Any] | None:
+    """``(key, expected, got)`` if ``check`` refuses ``ctx``, else None."""
+    if isinstance(check, Rule):
+        try:
+            check.check(ctx)
+        except ParamError as exc:
+            shown = check.key or ".".join(p for p in (_shown(key), exc.key) if p)
+            return shown, exc.expected, exc.got
+        except ArithmeticError:
+            what = "a value whose check can be computed (this one under- or overflows)"
+            return check.key or _shown(key), what, ctx.value
+        return None
+    try:
+        ok = check.ok(ctx)
+    except ArithmeticError:  # a degenerate value (a product that under- or overflows)
+        ok = False
+    if ok:
+        return None
+    try:
+        what = check.expected if isinstance(check.expected, str) else check.expected(ctx)
+    except ArithmeticError:
+        what = "a value whose check can be computed (this one under- or overflows)"
+    return _shown(key), what, ctx.value
 
 
 def check_scenario(s: Any, file: str) -> None:
     """Run every check on the scenario ``s`` loaded from ``file``.
 
+    Args:
+        s: the scenario, or one of its ensemble members (whose ``true_robot`` the physical
+            checks then judge, reported under ``robot``).
+        file: what the message names first: the scenario's file, and for a member the
+            member too (``bundled:dry_circle: member 3``).
+
     Raises:
         InputError: ``FILE: KEY: expected WHAT, got VALUE`` for the first failure.
     """
     for key, value in _numbers(s, ""):  # what untyped fields hold too
-        check_number(value, key, file)
+        check_number(value, _shown(key), file)
     for check in CHECKS:
         if not check.when(s):
             continue
-        for key, value, owner in lookup(s, check.key):
-            ctx = Ctx(value, owner, s)
-            try:
-                ok = check.ok(ctx)
-            except ArithmeticError:  # a degenerate value (a product that under- or overflows)
-                ok = False
-            if not ok:
-                expected = check.expected
-                try:
-                    what = expected if isinstance(expected, str) else expected(ctx)
-                except ArithmeticError:
-                    what = "a value whose check can be computed (this one under- or overflows)"
-                got = repr(list(value) if isinstance(value, tuple) else value)
-                got = got if len(got) <= 80 else f"{got[:60]}... ({len(got)} characters)"
-                raise InputError(f"{file}: {key}: expected {what}, got {got}")
+        for key, value, owner in lookup(s, check.at if isinstance(check, Rule) else check.key):
+            failure = _failure(check, Ctx(value, owner, s), key)
+            if failure is not None:
+                shown, what, got = failure
+                raise InputError(f"{file}: {shown}: expected {what}, got {_got(got)}")

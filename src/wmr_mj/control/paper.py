@@ -34,6 +34,7 @@ One controller runs a batch: every gain, switch and state is a float (one member
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -128,9 +129,10 @@ class PaperParams:
         for key in ("k2", "gamma", "slip_filter_tau", "slip_rate_limit"):
             value = getattr(self, key)
             require(_is_number(value) and value >= 0, key, "a number >= 0", value)
-        for key in ("use_adaptation", "use_observer", "compensate_slip"):
-            value = getattr(self, key)
-            require(isinstance(value, bool), key, "true or false", value)
+        for f in dataclasses.fields(self):  # every switch, this class's and a subclass's
+            if f.type in ("bool", bool):
+                value = getattr(self, f.name)
+                require(isinstance(value, bool), f.name, "true or false", value)
         m_b = _bounds(self.m_bounds_rel, "m_bounds_rel")
         I_b = _bounds(self.I_bounds_rel, "I_bounds_rel")
         object.__setattr__(self, "m_bounds_rel", m_b)
@@ -242,23 +244,32 @@ class CompensateSlip:
         return ops.where(c, s_L, 0.0), ops.where(c, s_R, 0.0)
 
 
+def check_observer_gains(p: PaperParams, robot: RobotParams, dt: float) -> None:
+    """Raise ParamError ``l1`` or ``l2`` for an observer gain the control period cannot take.
+
+    The discrete observer's pole ``1 - l dt / m_hat`` must stay in (0, 1) for every estimate
+    ``m_hat`` (``I_hat``) the adaptive law's projection can reach from the nominal ``robot``.
+    Nothing to check with ``use_observer = false``.
+    """
+    if not p.use_observer:
+        return
+    m_floor = outer_bounds(p.m_bounds_rel[0] * robot.m, p.m_bounds_rel[1] * robot.m)[0]
+    I_floor = outer_bounds(p.I_bounds_rel[0] * robot.I, p.I_bounds_rel[1] * robot.I)[0]
+    for key, gain, floor in (("l1", p.l1, m_floor), ("l2", p.l2, I_floor)):
+        require(
+            gain * dt < floor,
+            key,
+            f"l * control_dt < {floor:.4g} (the smallest reachable estimate) so the "
+            "discrete observer converges",
+            gain,
+        )
+
+
 def _member_checks(params: Sequence[PaperParams], robots: Sequence[RobotParams], dt: float) -> None:
     require(isinstance(dt, float | int) and dt > 0, "control_dt", "a number > 0 (s)", dt)
     require(len(params) == len(robots) > 0, "params", "one per robot, at least one", len(params))
     for p, robot in zip(params, robots, strict=True):
-        if not p.use_observer:
-            continue
-        # discrete observer pole 1 - l dt / m_hat must stay in (0, 1) for every reachable m_hat
-        m_floor = outer_bounds(p.m_bounds_rel[0] * robot.m, p.m_bounds_rel[1] * robot.m)[0]
-        I_floor = outer_bounds(p.I_bounds_rel[0] * robot.I, p.I_bounds_rel[1] * robot.I)[0]
-        for key, gain, floor in (("l1", p.l1, m_floor), ("l2", p.l2, I_floor)):
-            require(
-                gain * dt < floor,
-                key,
-                f"l * control_dt < {floor:.4g} (the smallest reachable estimate) so the "
-                "discrete observer converges",
-                gain,
-            )
+        check_observer_gains(p, robot, dt)
 
 
 class PaperController:

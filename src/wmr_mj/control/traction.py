@@ -129,18 +129,6 @@ class PaperTCParams(PaperParams):
         require(0 < self.backoff <= 1, "backoff", "a number in (0, 1]", self.backoff)
         require(self.cap_recovery > 0, "cap_recovery", "a number > 0 (N m/s)", self.cap_recovery)
         require(self.cap_min >= 0, "cap_min", "a number >= 0 (N m)", self.cap_min)
-        require(
-            isinstance(self.skid_lowers_cap, bool),
-            "skid_lowers_cap",
-            "true or false",
-            self.skid_lowers_cap,
-        )
-        require(
-            isinstance(self.traction_floor, bool),
-            "traction_floor",
-            "true or false",
-            self.traction_floor,
-        )
 
 
 class TractionGuard:

@@ -47,6 +47,7 @@ import numpy as np
 
 from ..errors import require
 from ..types import BatchMeasurement, BatchTruth, Measurement, Pose, RobotParams, Truth
+from .timing import whole_steps
 
 DISTURBANCES = ("paper", "none")
 GRAVITY = 9.81  # m/s^2, for the static normal load reported in the truth only
@@ -253,9 +254,7 @@ class BatchIdealPlant:
     def advance(self, dt: float, active: np.ndarray) -> None:
         """Integrate ``dt`` seconds, a whole number of RK4 steps, for the ``active`` members."""
         h = self._h
-        n = round(dt / h)
-        if n < 1 or abs(n * h - dt) > 1e-9 * max(1.0, dt):
-            raise ValueError(f"dt = {dt} s is not a whole number of physics steps {h} s")
+        n = whole_steps(dt, h)
         on = np.asarray(active, dtype=bool)
         tau_L, tau_R = self._tau
         robot, p = self._robot, self._p

@@ -18,6 +18,7 @@ import numpy as np
 from ... import ops
 from ...errors import ParamError
 from ...types import BatchMeasurement, BatchTruth
+from ..timing import whole_steps
 from ..tire import slip_angle
 from .contact import TireContact, TyreLaw, check_stiffness
 from .friction import FrictionSampler
@@ -195,11 +196,7 @@ class BatchMujocoPlant:
 
     def substeps(self, dt: float) -> int:
         """Physics steps in ``dt`` seconds; ParamError unless a positive whole number."""
-        h = self.physics_dt
-        n = round(dt / h) if math.isfinite(dt) else 0
-        if n < 1 or abs(n * h - dt) > 1e-6 * h:
-            raise ParamError("dt", f"a positive whole multiple of physics_dt = {h} s", dt)
-        return n
+        return whole_steps(dt, self.physics_dt)
 
     def advance(self, dt: float, active: np.ndarray) -> None:
         """Integrate ``dt`` s for the ``active`` (B,) members; the motor limit at the start."""

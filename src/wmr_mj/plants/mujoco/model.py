@@ -8,12 +8,13 @@ one ``mj_step(m, d, n)`` call leaves every physics step's values behind.
 
 from __future__ import annotations
 
+import functools
 import importlib.resources
 
 import mujoco
 import numpy as np
 
-from ...errors import ParamError, require
+from ...errors import require
 from ...types import RobotParams
 from ..terrain import Patch, Terrain
 from .params import INTEGRATORS, MAX_PHYSICS_DT, MujocoParams
@@ -39,6 +40,46 @@ from the :class:`~wmr_mj.plants.terrain.Terrain` instead (``build_spec(patch_geo
 def asset_xml() -> str:
     """Return the bundled robot model, ``assets/wmr.xml``, as text."""
     return (importlib.resources.files("wmr_mj") / "assets" / "wmr.xml").read_text(encoding="utf-8")
+
+
+@functools.cache
+def wheel_geometry() -> tuple[float, float]:
+    """``(wheel mass fraction, wheel half width m)`` of the bundled robot: what the XML fixes."""
+    spec = mujoco.MjSpec.from_string(asset_xml())
+    wheel, chassis = spec.body("wheel_L"), spec.body("chassis")
+    return wheel.mass / (chassis.mass + 2 * wheel.mass), float(spec.geom("wheel_L").size[1])
+
+
+def wheels_yaw(robot: RobotParams) -> float:
+    """Yaw inertia the two wheels take of ``robot.I`` (uniform discs at ``+-b``), kg m^2."""
+    frac, half_width = wheel_geometry()
+    m_w = frac * robot.m
+    r, b = robot.r, robot.b
+    return 2 * (m_w * b * b + m_w * (3 * r * r + 4 * half_width * half_width) / 12)
+
+
+def spin_mass(robot: RobotParams, params: MujocoParams) -> float:
+    """A wheel's spin inertia (its motor's armature included) at its rim, kg."""
+    m_w = wheel_geometry()[0] * robot.m
+    return (0.5 * m_w * robot.r * robot.r + params.wheel_armature) / robot.r**2
+
+
+def check_robot(robot: RobotParams) -> None:
+    """Raise ParamError ``b`` or ``I`` for a robot the wheels of the XML cannot make.
+
+    The track must be wider than a wheel, and the wheels alone must not take all of ``I``.
+    """
+    half_width = wheel_geometry()[1]
+    b = robot.b
+    require(b > 2 * half_width, "b", f"a half track > {2 * half_width} m (the wheel width)", b)
+    yaw = wheels_yaw(robot)
+    require(
+        yaw < robot.I,
+        "I",
+        f"a yaw inertia > {yaw:.4g} kg m^2 (the wheels' own share at m = {robot.m}, b = {b}, "
+        f"r = {robot.r})",
+        robot.I,
+    )
 
 
 def mu_rgba(mu: float) -> list[float]:
@@ -127,20 +168,12 @@ def build_spec(
     clearance = float(caster.pos[2]) + r0 - float(caster.size[0])
     tilt_ratio = float(chassis.inertia[0]) / float(chassis.inertia[2])
 
+    check_robot(robot)
     r, b = robot.r, robot.b
-    require(b > 2 * half_width, "b", f"a half track > {2 * half_width} m (the wheel width)", b)
     m_w = wheel_frac * robot.m
     Iw_spin = 0.5 * m_w * r * r
     Iw_tilt = m_w * (3 * r * r + 4 * half_width * half_width) / 12
-    wheels_yaw = 2 * (m_w * b * b + Iw_tilt)
-    if wheels_yaw >= robot.I:
-        raise ParamError(
-            "I",
-            f"a yaw inertia > {wheels_yaw:.4g} kg m^2 (the wheels' own share at m = {robot.m}, "
-            f"b = {b}, r = {r})",
-            robot.I,
-        )
-    Ic_yaw = robot.I - wheels_yaw
+    Ic_yaw = robot.I - wheels_yaw(robot)
 
     chassis.pos = [0.0, 0.0, r]
     chassis.mass = robot.m - 2 * m_w

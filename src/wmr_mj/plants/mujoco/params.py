@@ -6,6 +6,7 @@ The physics behind the defaults (creep, sag, load transfer, tyre regimes) is in
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -26,6 +27,25 @@ MAX_PHYSICS_DT = 1e-3
 
 SLIP_GUARD = 1e-2
 """Smallest wheel surface speed ``|r psi|`` used as the slip denominator, m/s."""
+
+
+def check_step(physics_dt: float) -> None:
+    """Raise ParamError ``physics_dt`` unless it is a step in (0, :data:`MAX_PHYSICS_DT`] s."""
+    require(
+        math.isfinite(physics_dt) and 0 < physics_dt <= MAX_PHYSICS_DT,
+        "physics_dt",
+        f"a step in (0, {MAX_PHYSICS_DT}] s for the MuJoCo plant",
+        physics_dt,
+    )
+
+
+def check_time_constants(params: MujocoParams, physics_dt: float) -> None:
+    """Raise ParamError for a contact time constant under two physics steps (unresolved)."""
+    for key in ("contact_timeconst", "friction_timeconst"):
+        value = getattr(params, key)
+        require(
+            value >= 2 * physics_dt, key, f"at least two physics steps ({2 * physics_dt} s)", value
+        )
 
 
 def _is_int(value: object) -> bool:
@@ -133,6 +153,16 @@ class MujocoParams:
     mf_E_x: float = 0.5
     mf_C_y: float = 1.3
     mf_E_y: float = -0.35
+
+    def ignored(self) -> dict[str, str]:
+        """The keys these settings do not use, each with the setting that leaves it out."""
+        used = {"coulomb": (), "fiala": ("tire_",), "magic_formula": ("tire_", "mf_")}[self.tire]
+        why = f"plant.mujoco.tire = {self.tire!r}"
+        return {
+            f.name: why
+            for f in dataclasses.fields(self)
+            if f.name.startswith(("tire_", "mf_")) and not f.name.startswith(used)
+        }
 
     def __post_init__(self) -> None:
         require(

@@ -18,7 +18,7 @@ from ...errors import require
 from ...types import Pose, RobotParams
 from ..terrain import Terrain
 from .model import HISTORY, build_model
-from .params import MAX_PHYSICS_DT, MujocoParams
+from .params import MujocoParams, check_step, check_time_constants
 from .state import BodyState, batch_body_state
 
 _STATE = mujoco.mjtState.mjSTATE_INTEGRATION
@@ -44,18 +44,9 @@ class Member:
 
 def check_member(member: Member, physics_dt: float) -> None:
     """Raise ParamError for a step the member's contacts cannot resolve or a bad pose."""
-    p, initial = member.params, member.initial
-    require(
-        math.isfinite(physics_dt) and 0 < physics_dt <= MAX_PHYSICS_DT,
-        "physics_dt",
-        f"a step in (0, {MAX_PHYSICS_DT}] s",
-        physics_dt,
-    )
-    for key in ("contact_timeconst", "friction_timeconst"):
-        value = getattr(p, key)
-        require(
-            value >= 2 * physics_dt, key, f"at least two physics steps ({2 * physics_dt} s)", value
-        )
+    check_step(physics_dt)
+    check_time_constants(member.params, physics_dt)
+    initial = member.initial
     for key in ("x", "y", "theta"):
         value = getattr(initial, key)
         require(math.isfinite(value), key, "a finite initial pose", value)
