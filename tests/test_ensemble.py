@@ -55,6 +55,7 @@ def test_no_perturbation_gives_copies_but_own_noise_seeds():
     assert member(same, 2).seed == same.seed
 
 
+@pytest.mark.slow  # 400 members, each through the load checks (a MuJoCo compile, ~6 ms)
 def test_draws_have_the_stated_spread():
     s = wmr_mj.load_scenario("wet_patch", {"ensemble.initial_x_sd": 0.01})
     ms = wmr_mj.ensemble(s, 401)[1:]
@@ -106,3 +107,56 @@ def test_an_ensemble_table_in_a_scenario_file(tmp_path):
     s = wmr_mj.load_scenario(f)
     assert len(wmr_mj.ensemble(s)) == 5
     assert all(m.initial.x == 0.0 for m in wmr_mj.ensemble(s))
+
+
+# ---------------------------------------------------------------- members pass the load checks
+
+LIGHT = {"robot.I": 1.2, "ensemble.inertia_sd": 1.5}
+"""The issue's example: a light robot whose inertia draws can fall below the wheels' share."""
+
+
+def test_a_member_that_fails_a_load_check_names_scenario_member_and_key():
+    s = wmr_mj.load_scenario("dry_circle", LIGHT)
+    with pytest.raises(InputError) as info:
+        wmr_mj.ensemble(s, 32)
+    message = str(info.value)
+    assert message.startswith("bundled:dry_circle: member 7: robot.I: expected a yaw inertia > ")
+    assert "(the true robot of the member, drawn with ensemble.mass_sd = 0.03 and " in message
+    assert "ensemble.inertia_sd = 1.5)" in message
+    assert len(message.splitlines()) == 1
+    # The same member alone, and the members before it pass.
+    with pytest.raises(InputError, match=r"^bundled:dry_circle: member 7: robot\.I: "):
+        member(s, 7)
+    assert [m.member for m in wmr_mj.ensemble(s, 7)] == list(range(7))
+
+
+def test_members_get_every_load_check_not_only_the_inertia():
+    # A mass drawn beyond the scale guard: the member's true robot, under its scenario key.
+    s = wmr_mj.load_scenario("dry_circle", {"ensemble.mass_sd": 40.0, "ensemble.inertia_sd": 0})
+    with pytest.raises(InputError, match=r"^bundled:dry_circle: member 1: robot\.m: expected a"):
+        wmr_mj.ensemble(s, 32)
+
+
+@pytest.mark.parametrize("command", ["compare", "sweep"])
+def test_compare_and_sweep_check_every_member_before_running_anything(command, tmp_path, capsys):
+    from wmr_mj.cli import main
+
+    out = tmp_path / "out.json"
+    argv = [command, "dry_circle", "--members", "32", "--json", str(out)]
+    argv += ["--set", "robot.I=1.2", "--set", "ensemble.inertia_sd=1.5"]
+    if command == "sweep":
+        argv += ["--grid", "terrain.mu=0.5,0.9", "--controllers", "paper"]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert "bundled:dry_circle: member 7: robot.I: expected a yaw inertia > " in err, err
+    assert len(err.strip().splitlines()) == 1 and "Traceback" not in err
+    assert not out.exists() and list(tmp_path.iterdir()) == []
+
+
+def test_run_member_k_is_checked(tmp_path, capsys):
+    from wmr_mj.cli import main
+
+    argv = ["run", "dry_circle", "--member", "7", "--set", "robot.I=1.2"]
+    argv += ["--set", "ensemble.inertia_sd=1.5", "--out", str(tmp_path)]
+    assert main(argv) == 2
+    assert "bundled:dry_circle: member 7: robot.I: " in capsys.readouterr().err

@@ -300,4 +300,17 @@ def check_scenario(s: Any, file: str) -> None:
             failure = _failure(check, Ctx(value, owner, s), key)
             if failure is not None:
                 shown, what, got = failure
-                raise InputError(f"{file}: {shown}: expected {what}, got {_got(got)}")
+                raise InputError(
+                    f"{file}: {shown}: expected {what}, got {_got(got)}{_drawn(s, key)}"
+                )
+
+
+def _drawn(s: Any, key: str) -> str:
+    """Where a member's true robot came from, for a failure of ``key`` on it; else ``""``."""
+    if s.true_robot is None or _shown(key) == key:
+        return ""
+    e = s.ensemble
+    return (
+        f" (the true robot of the member, drawn with ensemble.mass_sd = {e.mass_sd:g} and "
+        f"ensemble.inertia_sd = {e.inertia_sd:g})"
+    )

@@ -22,6 +22,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ..config.checks import check_scenario
 from ..config.ensemble import MAX_MEMBERS
 from ..errors import InputError
 from ..plants.terrain import Patch, Terrain
@@ -55,7 +56,9 @@ def member(scenario: Scenario, k: int) -> Scenario:
             ensemble extends a smaller one with the same first members.
 
     Raises:
-        InputError: ``k`` is negative or ``scenario`` is already a perturbed member.
+        InputError: ``k`` is negative or ``scenario`` is already a perturbed member, or the
+            member fails a load check (``SOURCE: member K: KEY: expected ...``: its draws
+            took the true robot's inertia below what the wheels take, say).
     """
     if isinstance(k, bool) or not isinstance(k, int) or k < 0:
         raise InputError(f"{scenario.source}: member: expected an integer >= 0, got {k!r}")
@@ -93,7 +96,7 @@ def member(scenario: Scenario, k: int) -> Scenario:
             m=nominal.m * math.exp(p.mass_sd * z[4]),
             I=nominal.I * math.exp(p.inertia_sd * z[5]),
         )
-    return dataclasses.replace(
+    drawn = dataclasses.replace(
         scenario,
         initial=initial,
         terrain=terrain,
@@ -101,6 +104,8 @@ def member(scenario: Scenario, k: int) -> Scenario:
         seed=sensor_seed if p.sensor_seed else scenario.seed,
         member=k,
     )
+    check_scenario(drawn, f"{scenario.source}: member {k}")
+    return drawn
 
 
 def ensemble(scenario: Scenario, members: int | None = None) -> list[Scenario]:
