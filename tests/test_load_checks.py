@@ -283,3 +283,75 @@ def test_errors_cross_worker_processes_intact(kind):
 def test_load_scenario_rejects_wrong_argument_types(args, kwargs, fragment):
     with pytest.raises(TypeError, match="^" + re.escape(fragment)):
         wmr_mj.load_scenario(*args, **kwargs)
+
+
+# ---------------------------------------------------------------- keys the settings ignore
+
+SHORT = {"duration": 0.1, "eval_window": [0.0, 0.1]}
+
+
+@pytest.mark.parametrize(
+    ("overrides", "line"),
+    [
+        (
+            {"plant.mujoco.tire_slip_stiffness": 12.0},
+            "ignored key: plant.mujoco.tire_slip_stiffness (unused with plant.mujoco.tire = "
+            "'coulomb')",
+        ),
+        (
+            {"plant.mujoco.tire": "fiala", "plant.mujoco.mf_C_x": 1.5},
+            "ignored key: plant.mujoco.mf_C_x (unused with plant.mujoco.tire = 'fiala')",
+        ),
+        (
+            {"plant.ideal.mu": 0.5},
+            "ignored key: plant.ideal.mu (unused with plant.kind = 'mujoco')",
+        ),
+        (
+            {"reference.eight_size": 3.0, "reference.segments": [[0.0, 1.0, 0.0]]},
+            "ignored keys: reference.eight_size, reference.segments (unused with reference.kind "
+            "= 'circle')",
+        ),
+    ],
+)
+def test_a_key_the_settings_ignore_is_one_warning_naming_it(overrides, line):
+    with pytest.warns(wmr_mj.WmrWarning) as record:
+        wmr_mj.load_scenario("dry_circle", {**SHORT, **overrides})
+    assert [str(w.message) for w in record] == [f"bundled:dry_circle: {line}"]
+
+
+def test_keys_the_settings_use_warn_nothing():
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", wmr_mj.WmrWarning)
+        for name in wmr_mj.scenario.bundled_names():
+            wmr_mj.load_scenario(name)
+        wmr_mj.load_scenario(
+            "dry_circle", {"plant.mujoco.tire": "magic_formula", "plant.mujoco.mf_C_x": 1.5}
+        )
+        wmr_mj.load_scenario("paper_ideal", {"plant.ideal.mu": 0.5})
+
+
+def test_the_command_prints_the_warning_as_one_line(tmp_path, capsys):
+    argv = ["run", "dry_circle", "--set", "duration=0.1", "--set", "eval_window=[0.0, 0.1]"]
+    argv += ["--set", "plant.mujoco.tire_slip_stiffness=12", "--set", "plant.ideal.mu=0.5"]
+    assert main([*argv, "--no-rrd", "--metrics", str(tmp_path / "m.json")]) == 0
+    assert capsys.readouterr().err == (
+        "wmr-mj: warning: bundled:dry_circle: ignored keys: plant.ideal.mu (unused with "
+        "plant.kind = 'mujoco'); plant.mujoco.tire_slip_stiffness (unused with "
+        "plant.mujoco.tire = 'coulomb')\n"
+    )
+
+
+@pytest.mark.slow
+def test_a_sweep_warns_once_for_all_its_points(tmp_path, capsys):
+    argv = ["sweep", "dry_circle", "--grid", "terrain.mu=0.5,0.9", "--controllers", "paper"]
+    argv += ["--members", "1", "--json", str(tmp_path / "s.json"), "--set", "duration=0.1"]
+    argv += ["--set", "eval_window=[0.0, 0.1]", "--set", "plant.mujoco.mf_C_x=1.5"]
+    assert main(argv) == 0
+    err = capsys.readouterr().err
+    warned = [line for line in err.splitlines() if line.startswith("wmr-mj: warning: ")]
+    assert warned == [
+        "wmr-mj: warning: bundled:dry_circle: ignored key: plant.mujoco.mf_C_x (unused with "
+        "plant.mujoco.tire = 'coulomb')"
+    ], err

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import importlib
 
-from .errors import InputError, ParamError, WmrError
+from .errors import InputError, ParamError, WmrError, WmrWarning
 
 TYPE_CHECKING = False  # typing itself is not imported before the command's signal handlers
 if TYPE_CHECKING:
@@ -77,6 +77,7 @@ __all__ = [
     "Run",
     "Scenario",
     "WmrError",
+    "WmrWarning",
     "controllers",
     "ensemble",
     "load_scenario",

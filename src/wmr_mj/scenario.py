@@ -24,6 +24,7 @@ import importlib
 import math
 import os
 import tomllib
+import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from importlib import resources
@@ -34,7 +35,7 @@ from .config.checks import check_scenario
 from .config.ensemble import EnsembleParams
 from .config.schema import apply_overrides, convert, parse_set, plain, to_dataclass
 from .control import registry
-from .errors import InputError
+from .errors import InputError, WmrWarning
 from .plants.terrain import Terrain
 from .sensors import SensorParams
 from .types import Pose, RobotParams
@@ -291,7 +292,51 @@ def from_dict(
         ensemble=to_dataclass(EnsembleParams, raw.get("ensemble"), "ensemble", file),
     )
     check_scenario(scenario, file)
+    ignored = ignored_keys(raw, scenario)
+    if ignored:
+        warnings.warn(f"{file}: {describe_ignored(ignored)}", WmrWarning, stacklevel=2)
     return scenario
+
+
+def ignored_keys(raw: Mapping[str, Any], s: Scenario) -> dict[str, str]:
+    """The dotted keys of the TOML tree ``raw`` that ``s``'s settings leave unused, with why.
+
+    The other plant's table (``[plant.ideal]`` under ``plant.kind = "mujoco"``), tyre
+    parameters the chosen tyre does not use, and reference keys of another kind; each table
+    says what it ignores (``MujocoParams.ignored``, ``ReferenceParams.ignored``).
+    """
+
+    def table(*path: str) -> Mapping[str, Any]:
+        node: Any = raw
+        for part in path:
+            node = node.get(part) if isinstance(node, Mapping) else None
+        return node if isinstance(node, Mapping) else {}
+
+    out: dict[str, str] = {}
+    for kind in PLANT_KINDS:
+        if kind != s.plant.kind:
+            out.update(
+                {
+                    f"plant.{kind}.{k}": f"plant.kind = {s.plant.kind!r}"
+                    for k in table("plant", kind)
+                }
+            )
+    chosen = [("reference", s.reference)]
+    if s.plant.kind == "mujoco":
+        chosen.append(("plant.mujoco", s.plant.mujoco))
+    for path, params in chosen:
+        unused = params.ignored()
+        out.update({f"{path}.{k}": unused[k] for k in table(*path.split(".")) if k in unused})
+    return out
+
+
+def describe_ignored(ignored: Mapping[str, str]) -> str:
+    """One line listing ``ignored`` keys, grouped by the setting that leaves them out."""
+    by_why: dict[str, list[str]] = {}
+    for key, why in ignored.items():
+        by_why.setdefault(why, []).append(key)
+    groups = [f"{', '.join(keys)} (unused with {why})" for why, keys in by_why.items()]
+    return f"ignored key{'s' if len(ignored) > 1 else ''}: " + "; ".join(groups)
 
 
 def load_scenario(path_or_name: str | Path, overrides: Mapping[str, Any] | None = None) -> Scenario:

@@ -12,6 +12,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import errno
+import functools
 import json
 import math
 import os
@@ -20,10 +21,11 @@ import sys
 import tempfile
 import threading
 import traceback
+import warnings
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from typing import Any, NoReturn, TextIO
 
-from ..errors import InputError, WmrError
+from ..errors import InputError, WmrError, WmrWarning
 from .outputs import check_folder, check_outputs
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_BUG = 0, 1, 2, 3
@@ -200,6 +202,14 @@ def _report_bug(exc: BaseException) -> None:
     print(f"wmr-mj: internal error (a bug, please report it): {head} ({where})", file=sys.stderr)
 
 
+def _show_warning(default: Callable[..., None], message: Any, category: type, *rest: Any) -> None:
+    """A :class:`~wmr_mj.errors.WmrWarning` as one line on stderr; others as Python shows them."""
+    if issubclass(category, WmrWarning):
+        print(f"wmr-mj: warning: {message}", file=sys.stderr)
+    else:
+        default(message, category, *rest)
+
+
 def _signal_code(exc: BaseException) -> int | None:
     """130 or 143 if a signal caused ``exc``, else None.
 
@@ -241,7 +251,9 @@ def run_guarded(body: Callable[[], int]) -> int:
     sys.stdout = guard  # type: ignore[assignment]
     try:
         try:
-            code = body()
+            with warnings.catch_warnings():
+                warnings.showwarning = functools.partial(_show_warning, warnings.showwarning)
+                code = body()
             guard.flush()
         finally:
             sys.stdout = stream
