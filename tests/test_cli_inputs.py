@@ -218,3 +218,44 @@ def test_a_suites_file_that_is_a_folder_is_bad_input(tmp_path, capsys):
     assert main(["compare", "--suite", "s", "--suites-file", str(tmp_path / "suites.toml")]) == 2
     err = capsys.readouterr().err
     assert "suites.toml" in err and len(err.strip().splitlines()) == 1, err
+
+
+# ---------------------------------------------------------------- library names, CLI flags
+
+
+@pytest.mark.parametrize(
+    ("call", "library", "flag"),
+    [
+        ("workers", "workers: expected an integer >= 1, got 0", "--workers: expected an integer"),
+        ("chunk", "chunk: expected an integer >= 1, got 0", "--chunk: expected an integer >= 1"),
+        ("members", "members: expected an integer in 1..", "--members: expected an integer"),
+        ("grid", "grid 'terrain.mu': expected KEY=V1,V2,...", "--grid 'terrain.mu': expected KEY"),
+        ("scheduler", "scheduler 'nope': expected tcp://HOST:PORT", "--scheduler 'nope': expected"),
+    ],
+)
+def test_library_errors_name_the_parameter_the_command_its_flag(call, library, flag, capsys):
+    import wmr_mj
+    from wmr_mj.errors import ArgumentError
+    from wmr_mj.experiments import dask_engine, engine, grid, pool
+
+    calls = {
+        "workers": lambda: pool.LocalEngine(0),
+        "chunk": lambda: engine.chunks(4, 0),
+        "members": lambda: wmr_mj.ensemble(wmr_mj.load_scenario("dry_circle"), 0),
+        "grid": lambda: grid.parse_axis("terrain.mu"),
+        "scheduler": lambda: dask_engine.DaskEngine("nope"),
+    }
+    with pytest.raises(ArgumentError) as info:
+        calls[call]()
+    assert str(info.value).startswith(library), info.value
+    assert "--" not in str(info.value)
+    argv = {
+        "workers": ["compare", "dry_circle", "--workers", "0"],
+        "chunk": ["compare", "dry_circle", "--chunk", "0"],
+        "members": ["compare", "dry_circle", "--members", "0"],
+        "grid": ["sweep", "dry_circle", "--grid", "terrain.mu", "--controllers", "paper"],
+        "scheduler": ["sweep", "dry_circle", "--grid", "terrain.mu=0.5", "--scheduler", "nope"],
+    }[call]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"wmr-mj: error: {flag}"), err

@@ -115,7 +115,7 @@ def test_units_of_work_that_would_not_fit_in_memory_are_refused(monkeypatch, tmp
     assert "would hold 0.0191 GiB of traces, over the budget of 0.00977 GiB" in err[0]
     assert not report.exists()
     members = wmr_mj.ensemble(wmr_mj.load_scenario("dry_circle"), 4)
-    with pytest.raises(InputError, match="--chunk: 2 unit"):
+    with pytest.raises(InputError, match=r"^chunk: 2 unit"):
         check_memory([members[:2], members[2:]], LocalEngine(2))
     check_memory([members[:1], members[1:2]], LocalEngine(2))  # 9.8 MiB: fits
     check_memory([members], object())  # not a local engine: its workers have their own memory

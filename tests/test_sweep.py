@@ -51,7 +51,7 @@ def test_an_indexed_key_changes_one_field_of_one_patch():
 @pytest.mark.parametrize(
     ("texts", "message"),
     [
-        ([], "expected at least one --grid"),
+        ([], "^grid: expected at least one KEY=V1,V2"),
         (["terrain.mu"], "expected KEY=V1,V2"),
         (["terrain.mu=0.1,,0.2"], "value 2 is empty"),
         (["terrain.mu=0.1,a b"], "value 2: expected a TOML value"),
@@ -90,7 +90,7 @@ def test_plan_checks_controllers_and_chunk_size():
         sweep.plan("dry_circle", axes, ["paper", "nonesuch"], overrides=SHORT)
     with pytest.raises(InputError, match="given twice"):
         sweep.plan("dry_circle", axes, ["paper", "paper"], overrides=SHORT)
-    with pytest.raises(InputError, match="--chunk"):
+    with pytest.raises(InputError, match=r"^chunk: expected an integer >= 1"):
         sweep.plan("dry_circle", axes, ["paper"], overrides=SHORT, chunk=0)
 
 

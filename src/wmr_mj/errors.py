@@ -37,15 +37,23 @@ class ArgumentError(InputError):
     Args:
         param: the parameter's name.
         detail: what was wrong, e.g. ``"expected an integer >= 1, got 0"``.
+        given: the value, where the message names it before ``detail``
+            (``scheduler tcp://x:1: cannot reach ...``).
     """
 
-    def __init__(self, param: str, detail: str) -> None:
+    def __init__(self, param: str, detail: str, given: str | None = None) -> None:
         self.param = param
         self.detail = detail
-        super().__init__(f"{param}: {detail}")
+        self.given = given
+        super().__init__(f"{param}{'' if given is None else ' ' + given}: {detail}")
+
+    def flag(self) -> str:
+        """The message with the command's option for the parameter: ``--workers: ...``."""
+        given = "" if self.given is None else f" {self.given}"
+        return f"--{self.param.replace('_', '-')}{given}: {self.detail}"
 
     def __reduce__(self) -> tuple[Any, ...]:
-        return (type(self), (self.param, self.detail))
+        return (type(self), (self.param, self.detail, self.given))
 
 
 class WmrWarning(UserWarning):

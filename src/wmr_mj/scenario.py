@@ -20,7 +20,6 @@ Layout of a scenario file::
 
 from __future__ import annotations
 
-import importlib
 import math
 import os
 import tomllib
@@ -56,19 +55,23 @@ __all__ = [
 ]
 
 PLANT_KINDS = ("mujoco", "ideal")
-_PLANT_PARAMS = {
-    "mujoco": ("wmr_mj.plants.mujoco", "MujocoParams"),
-    "ideal": ("wmr_mj.plants.ideal", "IdealPlantParams"),
-}
 
 
 def _plant_params_cls(kind: str) -> type:
-    module, name = _PLANT_PARAMS[kind]
-    return getattr(importlib.import_module(module), name)
+    # Imported on use: only the selected plant's module (MuJoCo's, a heavy import) loads.
+    if kind == "mujoco":
+        from .plants.mujoco import MujocoParams
+
+        return MujocoParams
+    from .plants.ideal import IdealPlantParams
+
+    return IdealPlantParams
 
 
 def _reference_params_cls() -> type:
-    return importlib.import_module("wmr_mj.reference").ReferenceParams
+    from .reference import ReferenceParams
+
+    return ReferenceParams
 
 
 @dataclass(frozen=True)

@@ -25,7 +25,7 @@ import warnings
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from typing import Any, NoReturn, TextIO
 
-from ..errors import InputError, WmrError, WmrWarning
+from ..errors import ArgumentError, InputError, WmrError, WmrWarning
 from .outputs import check_folder, check_outputs
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_BUG = 0, 1, 2, 3
@@ -258,7 +258,8 @@ def run_guarded(body: Callable[[], int]) -> int:
         finally:
             sys.stdout = stream
     except WmrError as exc:
-        print(f"wmr-mj: error: {exc}", file=sys.stderr)
+        text = exc.flag() if isinstance(exc, ArgumentError) else str(exc)  # workers: --workers
+        print(f"wmr-mj: error: {text}", file=sys.stderr)
         code = exc.exit_code
     except KeyboardInterrupt:
         code = EXIT_INTERRUPTED

@@ -17,7 +17,7 @@ import re
 from collections.abc import Callable, Sequence
 from typing import Any, TypeVar
 
-from ..errors import InputError
+from ..errors import ArgumentError
 
 T = TypeVar("T")
 R = TypeVar("R")
@@ -45,23 +45,25 @@ class DaskEngine:
 
     def __init__(self, address: str, timeout: float = CONNECT_TIMEOUT_S) -> None:
         if not _ADDRESS.match(address):
-            raise InputError(
-                f"--scheduler {address!r}: expected tcp://HOST:PORT, the Dask scheduler's address"
+            raise ArgumentError(
+                "scheduler", "expected tcp://HOST:PORT, the Dask scheduler's address", repr(address)
             )
         try:
             from distributed import Client
         except ImportError:
-            raise InputError(
-                f"--scheduler {address}: needs dask.distributed; "
-                'install the cluster extra: pip install "wmr_mj[cluster]"'
+            raise ArgumentError(
+                "scheduler",
+                'needs dask.distributed; install the cluster extra: pip install "wmr_mj[cluster]"',
+                address,
             ) from None
         try:
             self.client = Client(address, timeout=timeout, set_as_default=False)
         except (OSError, TimeoutError) as exc:
             first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-            raise InputError(
-                f"--scheduler {address}: cannot reach the Dask scheduler within {timeout:g} s "
-                f"({first})"
+            raise ArgumentError(
+                "scheduler",
+                f"cannot reach the Dask scheduler within {timeout:g} s ({first})",
+                address,
             ) from None
         self.address = address
 

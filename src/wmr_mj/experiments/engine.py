@@ -12,7 +12,7 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from typing import Any, Protocol, TypeVar
 
-from ..errors import InputError
+from ..errors import ArgumentError
 from .pool import LocalEngine
 
 T = TypeVar("T")
@@ -54,7 +54,7 @@ def chunks(count: int, size: int) -> list[range]:
         size: chunk size, >= 1; fixed by the command, never by the number of workers.
     """
     if isinstance(size, bool) or size < 1:
-        raise InputError(f"--chunk: expected an integer >= 1, got {size}")
+        raise ArgumentError("chunk", f"expected an integer >= 1, got {size}")
     return [range(i, min(i + size, count)) for i in range(0, count, size)]
 
 
@@ -77,9 +77,10 @@ def check_memory(units: Sequence[Sequence[Any]], engine: object) -> None:
     biggest = max(range(len(units)), key=sizes.__getitem__)
     need, budget = sizes[biggest] * at_once, scale.trace_budget()
     if need > budget:
-        raise InputError(
-            f"--chunk: {at_once} unit(s) of work at once of up to {len(units[biggest])} "
+        raise ArgumentError(
+            "chunk",
+            f"{at_once} unit(s) of work at once of up to {len(units[biggest])} "
             f"members would hold {scale.gib(need)} of traces, over the budget of "
-            f"{scale.gib(budget)} (half the memory available): expected a smaller --chunk or "
-            "fewer --workers"
+            f"{scale.gib(budget)} (half the memory available): expected a smaller chunk or "
+            "fewer workers",
         )

@@ -24,7 +24,7 @@ import numpy as np
 
 from ..config.checks import check_scenario
 from ..config.ensemble import MAX_MEMBERS
-from ..errors import InputError
+from ..errors import ArgumentError, InputError
 from ..plants.terrain import Patch, Terrain
 from ..types import Pose
 
@@ -120,5 +120,5 @@ def ensemble(scenario: Scenario, members: int | None = None) -> list[Scenario]:
     """
     n = scenario.ensemble.members if members is None else members
     if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= MAX_MEMBERS:
-        raise InputError(f"--members: expected an integer in 1..{MAX_MEMBERS}, got {n!r}")
+        raise ArgumentError("members", f"expected an integer in 1..{MAX_MEMBERS}, got {n!r}")
     return [member(scenario, k) for k in range(n)]

@@ -17,7 +17,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from ..errors import InputError, WmrError
+from ..errors import ArgumentError, InputError, WmrError
 from ..scenario import Scenario, apply_overrides, load_scenario, parse_set, resolve
 
 _SEGMENT = r"[A-Za-z_][A-Za-z0-9_]*(?:\[[0-9]+\])?"
@@ -67,24 +67,27 @@ def parse_axis(text: str) -> Axis:
     key, sep, raw = text.partition("=")
     key = key.strip()
     if not sep or not _KEY.match(key):
-        raise InputError(
-            f"--grid {text!r}: expected KEY=V1,V2,... with a dotted KEY like terrain.mu "
-            "or terrain.patches[0].mu"
+        raise ArgumentError(
+            "grid",
+            "expected KEY=V1,V2,... with a dotted KEY like terrain.mu or terrain.patches[0].mu",
+            repr(text),
         )
     values = []
     for i, item in enumerate(_split_values(raw)):
         if not item:
-            raise InputError(f"--grid {key}: value {i + 1} is empty; expected V1,V2,...")
+            raise ArgumentError("grid", f"value {i + 1} is empty; expected V1,V2,...", key)
         try:
             values.append(parse_set(f"v={item}")[1])  # the same TOML value rule as --set
         except InputError:
-            raise InputError(
-                f"--grid {key}: value {i + 1}: expected a TOML value (number, true/false, "
-                f'"string", [list], {{table}}), got {item!r}'
+            raise ArgumentError(
+                "grid",
+                f'value {i + 1}: expected a TOML value (number, true/false, "string", [list], '
+                f"{{table}}), got {item!r}",
+                key,
             ) from None
     for i, v in enumerate(values):
         if any(_same(v, w) for w in values[:i]):
-            raise InputError(f"--grid {key}: the value {v!r} is repeated; give each value once")
+            raise ArgumentError("grid", f"the value {v!r} is repeated; give each value once", key)
     return Axis(key, tuple(values))
 
 
@@ -95,12 +98,12 @@ def _same(a: Any, b: Any) -> bool:
 def parse_grid(texts: Sequence[str]) -> tuple[Axis, ...]:
     """Parse every ``--grid``; at least one, each key once."""
     if not texts:
-        raise InputError("sweep: expected at least one --grid KEY=V1,V2,...")
+        raise ArgumentError("grid", "expected at least one KEY=V1,V2,...")
     axes = tuple(parse_axis(t) for t in texts)
     keys = [a.key for a in axes]
     for i, k in enumerate(keys):
         if k in keys[:i]:
-            raise InputError(f"--grid {k}: given twice; give each key one --grid")
+            raise ArgumentError("grid", "given twice; give each key one grid axis", k)
     return axes
 
 
@@ -208,12 +211,12 @@ def validate(
     """Load every point of ``grid``: the loaded scenarios, or one error naming the point.
 
     Raises:
-        InputError: ``--grid point KEY=V, ...: <the loader's message>`` for the first bad point.
+        InputError: ``grid point KEY=V, ...: <the loader's message>`` for the first bad point.
     """
     out = []
     for point in grid:
         try:
             out.append(load_scenario(scenario, point_overrides(scenario, base, point)))
         except WmrError as exc:  # a range check's ParamError too
-            raise InputError(f"--grid point {describe(point)}: {exc}") from None
+            raise ArgumentError("grid", str(exc), f"point {describe(point)}") from None
     return out

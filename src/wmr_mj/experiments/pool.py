@@ -16,7 +16,7 @@ from concurrent.futures import Future, ProcessPoolExecutor, as_completed
 from concurrent.futures.process import BrokenProcessPool
 from typing import Any, TypeVar
 
-from ..errors import InputError
+from ..errors import ArgumentError
 
 T = TypeVar("T")
 R = TypeVar("R")
@@ -40,7 +40,7 @@ class LocalEngine:
 
     def __init__(self, workers: int | None = None) -> None:
         if workers is not None and (isinstance(workers, bool) or workers < 1):
-            raise InputError(f"--workers: expected an integer >= 1, got {workers}")
+            raise ArgumentError("workers", f"expected an integer >= 1, got {workers}")
         self.workers = workers or os.cpu_count() or 1
 
     def map(

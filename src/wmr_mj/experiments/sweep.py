@@ -15,7 +15,7 @@ from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from ..errors import InputError
+from ..errors import ArgumentError
 from ..scenario import Scenario
 from .cache import Cache, cache_key
 from .engine import CHUNK, Engine, check_memory, chunks
@@ -83,11 +83,11 @@ def plan(
     from ..control import registry
 
     if not controllers:
-        raise InputError("--controllers: expected names like paper,uncompensated")
+        raise ArgumentError("controllers", "expected names like paper,uncompensated")
     for i, c in enumerate(controllers):
         registry.get(c)
         if c in controllers[:i]:
-            raise InputError(f"--controllers: {c} is given twice")
+            raise ArgumentError("controllers", f"{c} is given twice")
     grid = points(axes)
     loaded = validate(scenario, dict(overrides or {}), grid)
     chunks(0, chunk)  # checks the size
