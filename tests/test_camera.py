@@ -18,10 +18,6 @@ from wmr_mj.viz.camera import CameraObserver, check_camera
 W, H = 96, 64
 
 
-def short(name: str = "icy_patch", duration: float = 0.5):
-    return load_scenario(name, {"duration": duration, "eval_window": [0.0, duration]})
-
-
 def camera_column(path, entity: str, component: str) -> tuple[np.ndarray, list[bytes]]:
     times, blobs = [], []
     for chunk in RrdReader(path).stream():
@@ -53,10 +49,10 @@ def not_blank(img: np.ndarray) -> bool:
 
 
 @pytest.fixture(scope="module", params=["h264", "jpeg"])
-def filmed(request, tmp_path_factory):
+def filmed(request, tmp_path_factory, short):
     if request.param == "h264":
         pytest.importorskip("av", reason="H.264 needs PyAV (the video extra)")
-    scenario = short()
+    scenario = short("icy_patch")
     cam = CameraObserver(scenario, "chase", width=W, height=H, video=request.param == "h264")
     run = simulate(scenario, "paper", observers=[cam])
     footage = cam.close()
@@ -65,6 +61,8 @@ def filmed(request, tmp_path_factory):
     return request.param, path, run, footage, cam
 
 
+@pytest.mark.gui
+@pytest.mark.xdist_group("camera")
 def test_frames_are_on_the_timeline_at_the_frame_rate(filmed):
     codec, path, _run, footage, cam = filmed
     component = "VideoStream:sample" if codec == "h264" else "EncodedImage:blob"
@@ -76,6 +74,8 @@ def test_frames_are_on_the_timeline_at_the_frame_rate(filmed):
     assert footage.codec == codec and footage.keyframes[0]
 
 
+@pytest.mark.gui
+@pytest.mark.xdist_group("camera")
 def test_frames_decode_to_pictures_of_the_scene(filmed):
     codec, _path, _run, footage, _ = filmed
     if codec == "h264":
@@ -90,6 +90,8 @@ def test_frames_decode_to_pictures_of_the_scene(filmed):
         assert not_blank(f)
 
 
+@pytest.mark.gui
+@pytest.mark.xdist_group("camera")
 def test_the_blueprint_shows_the_camera_beside_the_map(filmed):
     _, path, _, _, _ = filmed
     from test_recording import blueprint_names
@@ -99,8 +101,8 @@ def test_the_blueprint_shows_the_camera_beside_the_map(filmed):
     assert "Map (top-down)" in names
 
 
-def test_camera_requests_are_checked_before_running():
-    scenario = short()
+def test_camera_requests_are_checked_before_running(short):
+    scenario = short("icy_patch")
     with pytest.raises(InputError, match="--camera nope: unknown camera; expected one of chase"):
         check_camera("nope", scenario, W, H, 10.0)
     check_camera("track", scenario, W, H, 10.0)  # a camera of the MJCF model
@@ -108,12 +110,13 @@ def test_camera_requests_are_checked_before_running():
         check_camera("top", scenario, 95, H, 10.0)
     with pytest.raises(InputError, match="positive"):
         check_camera("top", scenario, W, H, 0.0)
-    ideal = load_scenario("paper_ideal", {"duration": 0.2, "eval_window": [0.0, 0.2]})
+    ideal = short("paper_ideal", 0.2)
     with pytest.raises(InputError, match=r"plant\.kind: --camera needs a MuJoCo plant"):
         check_camera("chase", ideal, W, H, 10.0)
 
 
-def test_the_robot_moves_in_the_top_view():
+@pytest.mark.gui
+def test_the_robot_moves_in_the_top_view(short):
     scenario = short("dry_circle", 1.0)
     cam = CameraObserver(scenario, "top", width=W, height=H, video=False, extent=(-3, 3, -1, 5))
     frames: list[np.ndarray] = []

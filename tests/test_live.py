@@ -10,17 +10,12 @@ import pyarrow as pa
 import pytest
 from rerun.chunk import RrdReader
 
-from rerun_server import grpc_server, wait_stable
 from wmr_mj import load_scenario
 from wmr_mj.observe import Schedule
 from wmr_mj.sim import CHANNELS, simulate
 from wmr_mj.viz import LiveObserver, LiveOptions, LiveSession, write_recording
 
 pytestmark = pytest.mark.filterwarnings("ignore:RRD file has no footer")
-
-
-def short(name: str, duration: float = 1.0):
-    return load_scenario(name, {"duration": duration, "eval_window": [0.0, duration]})
 
 
 def arrived(path: Path) -> dict[str, dict[str, tuple[np.ndarray, list]]]:
@@ -53,10 +48,10 @@ def scalars(got, entity: str) -> tuple[np.ndarray, np.ndarray]:
 
 
 @pytest.fixture(scope="module")
-def streamed(tmp_path_factory):
+def streamed(tmp_path_factory, short, grpc_server, wait_stable):
     """One short MuJoCo run streamed in blocks while it goes."""
     save = tmp_path_factory.mktemp("live") / "got.rrd"
-    scenario = short("wet_patch")
+    scenario = short("wet_patch", 1.0)
     with grpc_server(save) as url:
         session = LiveSession(LiveOptions(connect=url))
         live = LiveObserver(session, scenario, "paper", block_s=0.1, min_wall_s=0.0)
@@ -78,6 +73,7 @@ def streamed(tmp_path_factory):
     return arrived(save), run, calls, live
 
 
+@pytest.mark.xdist_group("live")
 def test_blocks_are_called_every_block_and_see_the_trace_so_far(streamed):
     _, run, calls, live = streamed
     n = len(run.trace["t"])
@@ -85,6 +81,7 @@ def test_blocks_are_called_every_block_and_see_the_trace_so_far(streamed):
     assert calls == list(range(0, n + 1, live.every))  # before the first period, after the last
 
 
+@pytest.mark.xdist_group("live")
 def test_every_sample_arrived_once_with_its_time(streamed):
     got, run, _, _ = streamed
     for channel in ("e_theta", "v", "tau_L", "slip_R", "m_hat"):
@@ -102,6 +99,7 @@ def test_every_sample_arrived_once_with_its_time(streamed):
     )
 
 
+@pytest.mark.xdist_group("live")
 def test_the_static_scene_arrived(streamed):
     _, _, _, live = streamed
     path = live.saved_to
@@ -133,8 +131,8 @@ def test_schedule_calls_each_observer_on_its_own_period():
         Schedule([Obs("c", 0)], CHANNELS)
 
 
-def test_an_observer_can_end_the_run_cleanly():
-    scenario = short("dry_circle")
+def test_an_observer_can_end_the_run_cleanly(short):
+    scenario = short("dry_circle", 1.0)
 
     class Close:
         every = 100
@@ -151,7 +149,8 @@ def test_an_observer_can_end_the_run_cleanly():
     )  # observing changes nothing
 
 
-def test_compare_streams_each_controller_under_its_prefix(tmp_path):
+@pytest.mark.slow
+def test_compare_streams_each_controller_under_its_prefix(tmp_path, short, grpc_server, wait_stable):
     scenario = short("dry_circle", 0.4)
     runs = [simulate(scenario, c) for c in ("paper", "uncompensated")]
     save = tmp_path / "got.rrd"

@@ -6,7 +6,6 @@ from __future__ import annotations
 import json
 import re
 import shlex
-import socket
 import time
 from pathlib import Path
 
@@ -24,6 +23,27 @@ def _sweep(tmp_path, *extra, name="s"):
     return main([*argv, "--json", str(tmp_path / f"{name}.json"), *extra])
 
 
+def test_a_tiny_sweep_writes_its_files_and_resumes_from_the_cache(tmp_path, capsys):
+    # The fast tier's sweep: 2 points x 1 controller x 1 member of 0.2 s, one process.
+    argv = ["sweep", "wet_patch", *GRID, "--controllers", "uncompensated", "--members", "1"]
+    argv += ["--set", "duration=0.2", "--set", "eval_window=[0.0, 0.2]", "--workers", "1"]
+    argv += ["--json", str(tmp_path / "s.json"), "--report", str(tmp_path / "s.md")]
+    assert main(argv) == 0
+    first = (tmp_path / "s.json").read_bytes()
+    data = json.loads(first)
+    assert [p["overrides"] for p in data["points"]] == [
+        {"terrain.patches[0].mu": 0.05},
+        {"terrain.patches[0].mu": 0.6},
+    ]
+    assert (tmp_path / "s.md").read_text().startswith("# Sweep: wet_patch")
+    assert len(list((tmp_path / "s.cache").glob("*.json"))) == 2
+    (tmp_path / "s.json").unlink()
+    assert main([*argv, "--resume"]) == 0
+    assert (tmp_path / "s.json").read_bytes() == first
+    assert "| 0.6 | uncompensated |" in capsys.readouterr().out
+
+
+@pytest.mark.slow
 def test_sweep_writes_the_json_the_table_and_a_png_per_metric(tmp_path, capsys):
     pytest.importorskip("matplotlib", reason="the plots extra is not installed")
     code = _sweep(tmp_path, "--report", str(tmp_path / "s.md"), "--plots", str(tmp_path / "img"))
@@ -45,12 +65,14 @@ def test_sweep_writes_the_json_the_table_and_a_png_per_metric(tmp_path, capsys):
     assert "uncompensated" in entry["paired"]
 
 
+@pytest.mark.slow
 def test_one_and_two_workers_write_identical_files(tmp_path):
     assert _sweep(tmp_path, "--workers", "1", name="one") == 0
     assert _sweep(tmp_path, "--workers", "2", name="two") == 0
     assert (tmp_path / "one.json").read_bytes() == (tmp_path / "two.json").read_bytes()
 
 
+@pytest.mark.slow
 def test_resume_reuses_the_cache_and_gives_the_same_file(tmp_path, monkeypatch):
     assert _sweep(tmp_path) == 0
     first = (tmp_path / "s.json").read_bytes()
@@ -88,12 +110,11 @@ def test_bad_input_is_exit_2_one_line_before_any_run(tmp_path, capsys, monkeypat
     assert not (tmp_path / "s.json").exists() and not (tmp_path / "s.cache").exists()
 
 
+@pytest.mark.cluster
 def test_an_unreachable_scheduler_from_the_environment_is_exit_2_quickly(
-    tmp_path, capsys, monkeypatch
+    tmp_path, capsys, monkeypatch, free_port
 ):
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        port = s.getsockname()[1]  # free, and closed again: nothing listens there
+    port = free_port()  # nothing listens there
     monkeypatch.setenv("WMR_MJ_SCHEDULER", f"tcp://127.0.0.1:{port}")
     pytest.importorskip("distributed", reason='dask.distributed is not installed (".[cluster]")')
     t0 = time.monotonic()
@@ -113,6 +134,7 @@ def _readme_sweeps():
     return [line for line in lines if line.startswith("wmr-mj sweep ")]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("command", _readme_sweeps())
 def test_the_readme_sweep_runs_shortened(command, tmp_path, monkeypatch):
     # The README's own command, with 1 member and 1 s runs instead of minutes of work.

@@ -6,7 +6,6 @@ from __future__ import annotations
 import os
 import shutil
 import signal
-import socket
 import subprocess
 import sys
 import threading
@@ -14,6 +13,8 @@ import time
 from pathlib import Path
 
 import pytest
+
+pytestmark = pytest.mark.cluster
 
 distributed = pytest.importorskip(
     "distributed", reason='dask.distributed is not installed (pip install ".[cluster]")'
@@ -24,12 +25,6 @@ from wmr_mj.errors import InputError  # noqa: E402
 from wmr_mj.experiments.dask_engine import ENV_SCHEDULER, DaskEngine  # noqa: E402
 
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
-
-
 def _dask() -> list[str]:
     exe = shutil.which("dask", path=str(Path(sys.executable).parent))
     return [exe] if exe else [sys.executable, "-m", "dask"]
@@ -38,8 +33,8 @@ def _dask() -> list[str]:
 class Cluster:
     """A scheduler and worker processes on 127.0.0.1, no dashboards, always cleaned up."""
 
-    def __init__(self, workers: int, log: Path) -> None:
-        self.port = _free_port()
+    def __init__(self, workers: int, log: Path, port: int) -> None:
+        self.port = port
         self.address = f"tcp://127.0.0.1:{self.port}"
         self.log = log
         self.procs: list[subprocess.Popen[bytes]] = []
@@ -96,8 +91,8 @@ class Cluster:
 
 
 @pytest.fixture
-def cluster(tmp_path):
-    c = Cluster(2, tmp_path / "cluster.log")
+def cluster(tmp_path, free_port):
+    c = Cluster(2, tmp_path / "cluster.log", free_port())
     try:
         yield c
     finally:

@@ -22,11 +22,6 @@ from wmr_mj.sim import simulate
 from wmr_mj.viz.viewer import KEY_EQUAL, KEY_MINUS, KEY_SPACE, ViewerObserver
 from xwd import read_xwd
 
-WMR_MJ = [shutil.which("wmr-mj") or str(Path(sys.executable).with_name("wmr-mj"))]
-
-
-def short(name: str = "dry_circle", duration: float = 0.5):
-    return load_scenario(name, {"duration": duration, "eval_window": [0.0, duration]})
 
 
 class FakeHandle:
@@ -68,7 +63,7 @@ def launcher(close_after: int, keys: dict[int, int] | None = None):
     return launch, made
 
 
-def test_closing_the_window_ends_the_run_with_the_trace_so_far():
+def test_closing_the_window_ends_the_run_with_the_trace_so_far(short):
     scenario = short()
     launch, made = launcher(close_after=10)
     viewer = ViewerObserver(scenario, launch=launch)
@@ -84,7 +79,7 @@ def test_closing_the_window_ends_the_run_with_the_trace_so_far():
     assert handle.cam.type == mujoco.mjtCamera.mjCAMERA_TRACKING
 
 
-def test_pause_holds_the_run_and_speed_keys_halve_and_double():
+def test_pause_holds_the_run_and_speed_keys_halve_and_double(short):
     scenario = short(duration=0.2)
     keys = {3: KEY_SPACE, 6: KEY_SPACE, 8: KEY_MINUS, 9: KEY_MINUS, 10: KEY_EQUAL}
     launch, made = launcher(close_after=1000, keys=keys)
@@ -99,18 +94,19 @@ def test_pause_holds_the_run_and_speed_keys_halve_and_double():
     assert not viewer.paused
 
 
-def test_speed_out_of_range_is_bad_input():
+def test_speed_out_of_range_is_bad_input(short):
     from wmr_mj.errors import InputError
 
     with pytest.raises(InputError, match=r"--speed 2\.0: expected a number in"):
         ViewerObserver(short(), speed=2.0)
 
 
-def test_no_display_is_one_line_and_exit_2(tmp_path):
+@pytest.mark.slow
+def test_no_display_is_one_line_and_exit_2(tmp_path, wmr_mj_exe):
     env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
     out = tmp_path / "v.rrd"
     done = subprocess.run(
-        [*WMR_MJ, "view", "dry_circle", "--rrd", str(out)],
+        [wmr_mj_exe, "view", "dry_circle", "--rrd", str(out)],
         capture_output=True,
         text=True,
         env=env,
@@ -160,7 +156,8 @@ def _shows_scene(img: np.ndarray) -> bool:
     return bool(np.unique(img[lit], axis=0).shape[0] > 200 and _orange(img).sum() > 50)
 
 
-def test_view_under_xvfb_shows_the_scene_and_writes_outputs(xvfb, tmp_path):
+@pytest.mark.gui
+def test_view_under_xvfb_shows_the_scene_and_writes_outputs(xvfb, tmp_path, wmr_mj_exe):
     """The README's ``view`` command, shortened to 4 s, with screenshots while it runs."""
     from test_watch_cli import watching_commands
 
@@ -168,7 +165,7 @@ def test_view_under_xvfb_shows_the_scene_and_writes_outputs(xvfb, tmp_path):
     argv = [*shlex.split(command)[1:], "--set", "duration=4", "--set", "eval_window=[0, 4]"]
     rrd, metrics = tmp_path / argv[argv.index("--rrd") + 1], tmp_path / "v.json"
     proc = subprocess.Popen(
-        [*WMR_MJ, *argv, "--metrics", str(metrics)],
+        [wmr_mj_exe, *argv, "--metrics", str(metrics)],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
@@ -213,7 +210,7 @@ def test_view_under_xvfb_shows_the_scene_and_writes_outputs(xvfb, tmp_path):
     assert rrd.stat().st_size > 0
 
 
-def test_the_viewer_is_handed_the_data_the_loop_steps():
+def test_the_viewer_is_handed_the_data_the_loop_steps(short):
     """Each sync shows the state one frame period on: the plant's exposed MjData is stepped."""
     scenario = short(duration=0.2)
     seen: list[tuple[float, np.ndarray]] = []

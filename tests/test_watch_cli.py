@@ -10,7 +10,6 @@ from pathlib import Path
 import pytest
 from rerun.chunk import RrdReader
 
-from rerun_server import free_port, grpc_server, wait_stable
 from wmr_mj.cli import main
 
 pytestmark = pytest.mark.filterwarnings("ignore:RRD file has no footer")
@@ -21,7 +20,8 @@ def entities(path) -> set[str]:
     return {c.entity_path for c in RrdReader(path).stream()}
 
 
-def test_run_streams_live_and_records_camera_frames(tmp_path, capsys):
+@pytest.mark.gui
+def test_run_streams_live_and_records_camera_frames(tmp_path, capsys, grpc_server, wait_stable):
     save, rrd = tmp_path / "got.rrd", tmp_path / "run.rrd"
     with grpc_server(save) as url:
         argv = ["run", "icy_patch", *SHORT, "--rrd", str(rrd), "--out", str(tmp_path)]
@@ -37,7 +37,9 @@ def test_run_streams_live_and_records_camera_frames(tmp_path, capsys):
     assert "/paper/trace/Fx_L" in kept  # the file has every channel
 
 
-def test_compare_streams_every_controller_under_its_prefix(tmp_path, capsys):
+def test_compare_streams_every_controller_under_its_prefix(
+    tmp_path, capsys, grpc_server, wait_stable
+):
     save = tmp_path / "got.rrd"
     with grpc_server(save) as url:
         argv = ["compare", "dry_circle", "--controllers", "paper,uncompensated", *SHORT]
@@ -65,7 +67,7 @@ def test_bad_viewing_flags_are_one_line_and_exit_2(tmp_path, capsys, extra, mess
     assert not rrd.exists()
 
 
-def test_live_targets_are_checked_before_the_run(tmp_path, capsys, monkeypatch):
+def test_live_targets_are_checked_before_the_run(tmp_path, capsys, monkeypatch, free_port):
     rrd = tmp_path / "x.rrd"
     url = f"rerun+http://127.0.0.1:{free_port()}/proxy"  # nothing listens there
     assert main(["run", "dry_circle", *SHORT, "--rrd", str(rrd), "--connect", url]) == 2
@@ -119,8 +121,19 @@ def test_the_readme_has_a_command_for_each_flag():
         assert flag in text, flag
 
 
-@pytest.mark.parametrize("command", watching_commands())
-def test_readme_watching_command_runs(command, tmp_path, monkeypatch, capsys):
+def _tiered(command: str) -> object:
+    """A README command as a test parameter: camera frames need GL, compare is slow."""
+    if "--camera" in command:
+        return pytest.param(command, marks=pytest.mark.gui)
+    if command.startswith("wmr-mj compare"):
+        return pytest.param(command, marks=pytest.mark.slow)
+    return command
+
+
+@pytest.mark.parametrize("command", [_tiered(c) for c in watching_commands()])
+def test_readme_watching_command_runs(
+    command, tmp_path, monkeypatch, capsys, grpc_server, wait_stable, free_port
+):
     """Each command as written, shortened to 0.5 s (and small frames) so the suite stays fast.
 
     ``--spawn`` starts a headless ``rerun --serve-grpc`` where the viewer would listen;
@@ -169,6 +182,7 @@ def test_readme_watching_command_runs(command, tmp_path, monkeypatch, capsys):
             assert "/paper/camera" in entities(rrd)
 
 
+@pytest.mark.gui
 def test_compare_films_every_controller_into_its_recording(tmp_path, capsys):
     rrd = tmp_path / "cmp.rrd"
     argv = ["compare", "icy_patch", "--controllers", "paper,uncompensated", *SHORT]
@@ -191,16 +205,14 @@ def test_frames_need_somewhere_to_go(tmp_path, capsys):
     assert "--camera: the frames go into a recording" in capsys.readouterr().err
 
 
-def test_frames_render_headless_without_mujoco_gl_set(tmp_path):
+@pytest.mark.gui
+def test_frames_render_headless_without_mujoco_gl_set(tmp_path, wmr_mj_exe):
     """No display, no MUJOCO_GL: the command picks EGL (or OSMesa) before importing mujoco."""
     import os
-    import shutil
     import subprocess
-    import sys
 
     env = {k: v for k, v in os.environ.items() if k not in ("MUJOCO_GL", "DISPLAY")}
-    exe = shutil.which("wmr-mj") or str(Path(sys.executable).with_name("wmr-mj"))
-    argv = [exe, "run", "dry_circle", *SHORT, "--rrd", str(tmp_path / "c.rrd")]
+    argv = [wmr_mj_exe, "run", "dry_circle", *SHORT, "--rrd", str(tmp_path / "c.rrd")]
     argv += ["--out", str(tmp_path), "--camera", "top", "--camera-size", "64x48"]
     done = subprocess.run(argv, capture_output=True, text=True, env=env, timeout=300)
     assert done.returncode == 0, done.stderr
