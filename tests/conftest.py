@@ -23,8 +23,8 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-import rerun_server  # tests/: also the benchmarks' server
 
+import rerun_server  # tests/: also the benchmarks' server
 from wmr_mj.cli.watch import default_gl
 
 default_gl()
@@ -94,19 +94,6 @@ def wmr_mj_exe() -> str:
 
 
 # --------------------------------------------------------------------------- small values
-
-
-@pytest.fixture(scope="session")
-def measurement() -> Callable[..., Any]:
-    """``measurement(**fields)``: a :class:`~wmr_mj.types.Measurement` at t = 0, zero elsewhere."""
-    from wmr_mj.types import Measurement
-
-    def make(**values: float) -> Any:
-        unknown = set(values) - set(Measurement._fields)
-        assert not unknown, f"Measurement has no field {sorted(unknown)}"
-        return Measurement(*(float(values.get(f, 0.0)) for f in Measurement._fields))
-
-    return make
 
 
 @pytest.fixture(scope="session")

@@ -49,6 +49,8 @@ def members() -> list[tuple[str, str, wmr_mj.Scenario]]:
     return out
 
 
+@pytest.mark.xdist_group("batch")
+@pytest.mark.slow
 def test_every_scenario_and_controller_alone_equals_it_in_a_mixed_batch(members) -> None:
     # The mixed batch holds every (scenario, controller) pair: MuJoCo and ideal plants,
     # Coulomb and tyre contact, noisy and ideal sensors; each controller's members run on
@@ -58,6 +60,8 @@ def test_every_scenario_and_controller_alone_equals_it_in_a_mixed_batch(members)
         assert_same_run(a, b, f"{name}/{ctrl}")
 
 
+@pytest.mark.xdist_group("batch")
+@pytest.mark.slow
 def test_every_scenario_and_controller_runs_without_nan(members) -> None:
     for (scenario, controller, s), run in zip(members, alone_runs(members), strict=True):
         label = f"{scenario}/{controller}"
@@ -75,6 +79,22 @@ def test_every_scenario_and_controller_runs_without_nan(members) -> None:
             assert np.all(np.isfinite(a)) or np.all(np.isnan(a)), f"{label}: {c} partly NaN"
 
 
+def test_every_scenario_and_every_controller_starts_in_one_batch() -> None:
+    # The fast tier's pass over them all: each bundled scenario with its own controller and
+    # each controller on dry_circle, 0.05 s (25-50 periods), in one mixed batch.
+    quick = {"duration": 0.05, "eval_window": [0.0, 0.05]}
+    scenarios = [wmr_mj.load_scenario(name, quick) for name in bundled_names()]
+    dry = wmr_mj.load_scenario("dry_circle", quick)
+    scenarios += [_with_controller(dry, c) for c in CONTROLLERS]
+    for s, run in zip(scenarios, wmr_mj.simulate_batch(scenarios), strict=True):
+        label = f"{s.name}/{run.controller}"
+        assert run.controller == s.controller.kind, label
+        assert len(run.trace["t"]) == round(0.05 / s.plant.control_dt), label
+        assert not run.metrics["diverged"], f"{label}: {run.diverged_reason}"
+        for c in TRUTH_AND_COMMANDS:
+            assert np.all(np.isfinite(run.trace[c])), f"{label}: NaN in {c}"
+
+
 _ALONE: dict[int, list[wmr_mj.Run]] = {}
 
 
@@ -86,7 +106,9 @@ def alone_runs(members) -> list[wmr_mj.Run]:
     return _ALONE[key]
 
 
-@pytest.mark.parametrize("size", [3, 8, 64])
+@pytest.mark.parametrize(
+    "size", [3, pytest.param(8, marks=pytest.mark.slow), pytest.param(64, marks=pytest.mark.slow)]
+)
 def test_same_member_at_every_batch_size_and_position(size: int) -> None:
     # noisy_circle: every sensor effect (noise, 100 Hz hold, 10 ms latency, encoders) and
     # paper_tc; 0.4 s (200 periods) covers them all and keeps 64 members quick.
@@ -103,6 +125,7 @@ def test_same_member_at_every_batch_size_and_position(size: int) -> None:
         assert_same_run(alone, runs[pos], f"size {size}, position {pos}")
 
 
+@pytest.mark.slow
 def test_full_length_runs_with_patches_and_a_divergence_match_alone() -> None:
     # wet_patch to 6 s: the patch crossing, saturation and kanayama_pi's loss of the path,
     # which a 0.5 m bound turns into a divergence at 4.7 s that must stop that member only
@@ -119,6 +142,7 @@ def test_full_length_runs_with_patches_and_a_divergence_match_alone() -> None:
         assert_same_run(wmr_mj.simulate(member), run, member.controller.kind)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["wet_patch_fiala", "wet_patch_mf"])
 def test_a_lone_tyre_run_across_a_patch_matches_it_in_a_batch(name: str) -> None:
     # 6 s: onto the wet patch (from 2.1 s), the wheels spinning and the patches sliding past

@@ -9,7 +9,6 @@ import pyarrow as pa
 import pytest
 from rerun.chunk import RrdReader
 
-from wmr_mj import load_scenario
 from wmr_mj.errors import InputError
 from wmr_mj.sim import simulate
 from wmr_mj.viz import write_recording

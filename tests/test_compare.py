@@ -24,6 +24,7 @@ def _entity_paths(path):
     return {str(chunk.entity_path) for chunk in reader.stream()}
 
 
+@pytest.mark.slow
 def test_compare_two_scenarios_two_controllers(tmp_path, capsys):
     report, js, rrd = tmp_path / "r.md", tmp_path / "r.json", tmp_path / "c.rrd"
     args = ["compare", "dry_circle", "split_mu", "--controllers", "paper,uncompensated"]
@@ -72,6 +73,7 @@ def _same(a, b):
         assert w == v or both_nan, (key, v, w)
 
 
+@pytest.mark.slow
 def test_engines_and_chunks_give_identical_numbers():
     scenarios = [wmr_mj.load_scenario(s, SHORT_OVERRIDES) for s in ("wet_patch", "noisy_circle")]
 
@@ -243,6 +245,7 @@ def test_a_suite_may_name_a_scenario_by_path(tmp_path, capsys):
     assert "1 of 1 expectations met" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_run_member_k_reproduces_member_k_of_compare(tmp_path):
     js, metrics = tmp_path / "c.json", tmp_path / "m.json"
     args = ["--controllers", "paper_tc", "--members", "4", "--chunk", "3", *SHORT]
@@ -261,6 +264,7 @@ def test_run_member_k_reproduces_member_k_of_compare(tmp_path):
     assert main([*run[:-2], "--member", "-1", "--no-rrd", *SHORT]) == 2
 
 
+@pytest.mark.slow
 def test_an_ensemble_recording_overlays_every_members_path(tmp_path):
     rrd = tmp_path / "e.rrd"
     args = ["compare", "split_mu", "--controllers", "paper_tc,uncompensated", "--members", "3"]

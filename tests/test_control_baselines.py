@@ -51,6 +51,7 @@ def test_integrator_does_not_wind_up_while_saturated() -> None:
     assert max(map(abs, tau)) < 1.0
 
 
+@pytest.mark.slow
 def test_tracks_a_feasible_circle_on_the_ideal_model() -> None:
     # No slip, no disturbance, 1 m/s circle with a smooth start: the cascade tracks to
     # millimetres (the PI loops' integral action removes the steady wheel-speed error).

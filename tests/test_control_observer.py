@@ -144,6 +144,7 @@ def _closed_loop_errors() -> np.ndarray:
     return np.sqrt(np.mean(np.square(errs), axis=0))
 
 
+@pytest.mark.slow
 def test_closed_loop_cancels_the_disturbance_instead_of_doubling_it() -> None:
     cancel, none, flipped = _closed_loop_errors()
     # Without the observer the steady error is set by the disturbance over the loop gains;

@@ -57,7 +57,17 @@ def test_registry_has_the_papers_variants_with_their_own_defaults() -> None:
         assert key in base
 
 
-@pytest.mark.parametrize("name", ["paper", "uncompensated", "no_dob", "kanayama_pi", "open_loop"])
+@pytest.mark.parametrize(
+    "name",
+    [
+        "paper",
+        "open_loop",
+        *(
+            pytest.param(n, marks=pytest.mark.slow)
+            for n in ("uncompensated", "no_dob", "kanayama_pi")
+        ),
+    ],
+)
 def test_every_controller_runs_on_the_ideal_plant(name: str) -> None:
     robot = RobotParams(torque_limit=4.0)
     spec = registry.get(name)
@@ -125,6 +135,7 @@ def _steady_error(controller: str, overrides: dict) -> float:
     return float(run.metrics["rms_position_error_m"])
 
 
+@pytest.mark.slow
 def test_slip_compensation_removes_the_steady_error_of_constant_slip() -> None:
     # Constant slip 4 % / 2 %, no skid, paper disturbance: uncompensated, the wheels track
     # z_c but the body moves at about (1 - s) of it, and the proportional kinematic law

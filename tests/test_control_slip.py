@@ -81,6 +81,7 @@ def _estimator(method: str | list[str] = "robust", **kw: float) -> SlipEstimator
     return SlipEstimator(method, **args)  # type: ignore[arg-type]
 
 
+@pytest.mark.slow
 def test_estimator_on_a_circle_with_skid_printed_spikes_robust_follows() -> None:
     # A full lap of the paper's circle (v = 4, omega = 3) with s = (0.05, 0.03) and a 5 cm/s
     # skid: the guarded, bounded printed estimator still hits its bound near cos(theta) = 0,

@@ -5,16 +5,12 @@ from __future__ import annotations
 import pytest
 
 from wmr_mj.experiments.results import compare_results
-from wmr_mj.metrics import METRIC_NAMES
 
 pytest.importorskip("matplotlib")
 
 
-def _m(rms, diverged=False):
-    return {k: 0.0 for k in METRIC_NAMES} | {"rms_position_error_m": rms, "diverged": diverged}
-
-
-def test_member_plot_writes_a_png_for_every_scenario(tmp_path):
+def test_member_plot_writes_a_png_for_every_scenario(tmp_path, metrics_row):
+    _m = metrics_row
     from wmr_mj.experiments.plots import member_plot
 
     results = compare_results(

@@ -8,20 +8,16 @@ from __future__ import annotations
 
 import io
 import os
-import shutil
 import signal
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 import pytest
 
 from wmr_mj.atomic import atomic_path
 from wmr_mj.cli import main
 from wmr_mj.cli.common import EXIT_BUG, run_guarded
-
-WMR_MJ = shutil.which("wmr-mj") or str(Path(sys.executable).with_name("wmr-mj"))
 
 
 def _boom(args):
@@ -109,13 +105,16 @@ def _handles(pid: int, sig: int) -> bool:
 
 
 @pytest.mark.parametrize(("sig", "code"), [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
-@pytest.mark.parametrize("delay", [0.0, 1.5, 4.0])
-def test_signal_at_any_moment_of_the_real_command(sig, code, delay, tmp_path):
+@pytest.mark.parametrize(
+    "delay",
+    [0.0, pytest.param(1.5, marks=pytest.mark.slow), pytest.param(4.0, marks=pytest.mark.slow)],
+)
+def test_signal_at_any_moment_of_the_real_command(sig, code, delay, tmp_path, wmr_mj_exe):
     # The delay counts from the moment the script's own handler is in place (the few
     # milliseconds before, the interpreter's own start-up, no program can cover): 0 lands
     # in the imports of numpy and MuJoCo, the later ones in the set-up or the run.
     proc = subprocess.Popen(
-        [WMR_MJ, "run", "dry_circle", "--set", "duration=200", "--out", str(tmp_path / "o")],
+        [wmr_mj_exe, "run", "dry_circle", "--set", "duration=200", "--out", str(tmp_path / "o")],
         cwd=tmp_path,
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
@@ -135,15 +134,15 @@ def test_signal_at_any_moment_of_the_real_command(sig, code, delay, tmp_path):
     assert left == [], left
 
 
-def test_stdout_on_a_full_disk_is_one_line_exit_2():
+def test_stdout_on_a_full_disk_is_one_line_exit_2(wmr_mj_exe):
     with open("/dev/full", "w") as full:
-        proc = subprocess.run([WMR_MJ, "list"], stdout=full, stderr=subprocess.PIPE, text=True)
+        proc = subprocess.run([wmr_mj_exe, "list"], stdout=full, stderr=subprocess.PIPE, text=True)
     assert proc.returncode == 2, proc.stderr
     assert proc.stderr.strip() == "wmr-mj: error: cannot write to stdout (No space left on device)"
 
 
-def test_stdout_closed_early_is_silent():
-    proc = subprocess.Popen([WMR_MJ, "list"], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+def test_stdout_closed_early_is_silent(wmr_mj_exe):
+    proc = subprocess.Popen([wmr_mj_exe, "list"], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     assert proc.stdout is not None
     proc.stdout.close()  # the reader has gone before the first line
     _, err = proc.communicate(timeout=60)
@@ -233,12 +232,13 @@ def test_a_signal_inside_a_c_extension_import_is_still_the_signal(signal_exc, co
     assert "internal error" not in capsys.readouterr().err
 
 
-def test_an_ignored_sigint_stays_ignored(tmp_path):
+@pytest.mark.slow
+def test_an_ignored_sigint_stays_ignored(tmp_path, wmr_mj_exe):
     # A script's background job inherits SIGINT ignored; the command must not re-enable it.
     code = (
         "import signal, subprocess, sys\n"
         "signal.signal(signal.SIGINT, signal.SIG_IGN)\n"
-        f"p = subprocess.Popen([{WMR_MJ!r}, 'run', 'dry_circle', '--set', 'duration=1',"
+        f"p = subprocess.Popen([{wmr_mj_exe!r}, 'run', 'dry_circle', '--set', 'duration=1',"
         " '--set', 'eval_window=[0.0, 1.0]', '--no-rrd', '--metrics', 'm.json'])\n"
         "import time; time.sleep(1.0); p.send_signal(signal.SIGINT); sys.exit(p.wait())\n"
     )
@@ -253,11 +253,12 @@ def _children(pid: int) -> list[int]:
         return [int(c) for c in f.read().split()]
 
 
-def test_sigterm_to_the_parent_alone_stops_its_workers(tmp_path):
+@pytest.mark.slow
+def test_sigterm_to_the_parent_alone_stops_its_workers(tmp_path, wmr_mj_exe):
     # `kill PID` (or a scheduler's timeout) reaches the command, not its worker processes:
     # they must not run their chunks to the end (here minutes) before the command exits.
     proc = subprocess.Popen(
-        [WMR_MJ, "compare", "dry_circle", "--controllers", "paper,uncompensated", "--members",
+        [wmr_mj_exe, "compare", "dry_circle", "--controllers", "paper,uncompensated", "--members",
          "2", "--workers", "2", "--set", "duration=600", "--json", str(tmp_path / "c.json")],
         cwd=tmp_path,
         stdout=subprocess.PIPE,

@@ -20,6 +20,7 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
+import pytest
 from hypothesis import HealthCheck, assume, event, given, settings
 from hypothesis import strategies as st
 
@@ -221,6 +222,7 @@ def _workspace(tmp: str) -> tuple[Path, Path]:
     return root, work
 
 
+@pytest.mark.slow
 @settings.get_profile(PROFILE)
 @given(
     scenario=st.sampled_from(SCENARIOS),
@@ -247,6 +249,7 @@ def test_fuzz_overrides(scenario, sets, controller, metrics, rrd, out):
         _run_and_check(root, argv, None)
 
 
+@pytest.mark.slow
 @settings.get_profile(PROFILE)
 @given(
     text=scenario_file(),

@@ -89,6 +89,7 @@ def test_measured_rates_are_the_derivatives_of_the_measured_pose() -> None:
     assert (b.phi_R - a.phi_R) / h == pytest.approx(m.psi_R, abs=1e-4)
 
 
+@pytest.mark.slow
 def test_rk4_converges_at_fourth_order() -> None:
     # Halving the step must shrink the error by ~16 against a fine reference solution.
     def final(h: float) -> np.ndarray:

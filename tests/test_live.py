@@ -10,7 +10,6 @@ import pyarrow as pa
 import pytest
 from rerun.chunk import RrdReader
 
-from wmr_mj import load_scenario
 from wmr_mj.observe import Schedule
 from wmr_mj.sim import CHANNELS, simulate
 from wmr_mj.viz import LiveObserver, LiveOptions, LiveSession, write_recording
@@ -150,7 +149,9 @@ def test_an_observer_can_end_the_run_cleanly(short):
 
 
 @pytest.mark.slow
-def test_compare_streams_each_controller_under_its_prefix(tmp_path, short, grpc_server, wait_stable):
+def test_compare_streams_each_controller_under_its_prefix(
+    tmp_path, short, grpc_server, wait_stable
+):
     scenario = short("dry_circle", 0.4)
     runs = [simulate(scenario, c) for c in ("paper", "uncompensated")]
     save = tmp_path / "got.rrd"

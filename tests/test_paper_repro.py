@@ -32,6 +32,8 @@ def _error(tr: dict[str, np.ndarray]) -> np.ndarray:
     return np.hypot(tr["x_r"] - tr["x"], tr["y_r"] - tr["y"])
 
 
+@pytest.mark.xdist_group("paper_repro")
+@pytest.mark.slow
 def test_position_error_falls_under_a_centimetre_within_three_seconds(repro) -> None:
     # The paper's claim on its own setup (1.17 m initial offset, 4 m/s, 3 rad/s): the error
     # stays under 1 cm from 3 s on. The floor left at 10 s (~4 mm) is the lateral skid of our
@@ -49,6 +51,8 @@ def test_position_error_falls_under_a_centimetre_within_three_seconds(repro) -> 
     assert summary["runs"]["paper"]["peak_torque_Nm"]["tau_R"] < 100.0
 
 
+@pytest.mark.xdist_group("paper_repro")
+@pytest.mark.slow
 def test_without_the_observer_the_error_is_clearly_worse_at_three_seconds(repro) -> None:
     # Measured ratio ~7.5; "clearly worse" asserted as at least 3x, and still above 1 cm.
     summary, _ = repro
@@ -60,12 +64,16 @@ def test_without_the_observer_the_error_is_clearly_worse_at_three_seconds(repro)
     assert runs["no_dob"]["rms_position_error_m"] > 2.0 * runs["paper"]["rms_position_error_m"]
 
 
+@pytest.mark.xdist_group("paper_repro")
+@pytest.mark.slow
 def test_slip_estimate_is_exact_on_the_ideal_model(repro) -> None:
     # The robust estimator reads exact pose rates and encoders: rounding only.
     summary, _ = repro
     assert summary["runs"]["paper"]["slip_estimate_rms_error"] < 1e-12
 
 
+@pytest.mark.xdist_group("paper_repro")
+@pytest.mark.slow
 def test_observer_tracks_the_lumped_disturbance(repro) -> None:
     # Against the 21 ms average of the true period-mean d (the literal sgn's per-period flip
     # removed, see paper_repro), the observer's RMS error over 3-10 s is a few percent of the
@@ -76,6 +84,8 @@ def test_observer_tracks_the_lumped_disturbance(repro) -> None:
     assert obs["rms_d_omega_smoothed"] < 0.05 * abs(obs["mean_d_omega_true"])
 
 
+@pytest.mark.xdist_group("paper_repro")
+@pytest.mark.slow
 def test_summary_json_and_figures_are_written(repro) -> None:
     summary, out = repro
     on_disk = json.loads((out / "paper_repro.json").read_text())
@@ -95,6 +105,7 @@ def test_summary_json_and_figures_are_written(repro) -> None:
         assert path.stat().st_size < 300_000
 
 
+@pytest.mark.slow
 def test_without_matplotlib_the_data_is_written_and_the_summary_says_so(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
@@ -104,6 +115,35 @@ def test_without_matplotlib_the_data_is_written_and_the_summary_says_so(
     assert (tmp_path / "paper_repro.json").is_file()
     assert (tmp_path / "paper_repro_traces.npz").is_file()
     assert not list(tmp_path.glob("*.png"))
+
+
+def test_a_shortened_reproduction_writes_every_file(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # The fast tier's reproduction: the same code on 0.1 s runs (the claims need the full 10 s),
+    # without the figures (matplotlib takes seconds; the full run draws them).
+    import wmr_mj.scenario
+
+    monkeypatch.setitem(sys.modules, "matplotlib", None)  # import matplotlib -> ImportError
+
+    full = wmr_mj.scenario.load_scenario
+    monkeypatch.setattr(
+        wmr_mj.scenario,
+        "load_scenario",
+        lambda name: full(name, {"duration": 0.1, "eval_window": [0.0, 0.1]}),
+    )
+    summary = reproduce(tmp_path)
+    on_disk = json.loads((tmp_path / "paper_repro.json").read_text())
+    assert set(on_disk["runs"]) == {"paper", "no_dob", "uncompensated"}
+    assert on_disk["runs"]["paper"]["peak_torque_Nm"]["tau_L"] > 0
+    assert set(_traces(tmp_path)) == {"paper", "no_dob", "uncompensated"}
+    periods = round(0.1 / full("paper_ideal").plant.control_dt)
+    assert len(_traces(tmp_path)["paper"]["t"]) == periods
+    assert summary["figures"].startswith("skipped")
+    written = summary["files"]
+    assert (tmp_path / "paper_repro_traces.npz").is_file() and "paper_repro.json" in written
+    for name in written:
+        assert (tmp_path / name).is_file()
 
 
 def test_scenario_is_the_papers_setup() -> None:

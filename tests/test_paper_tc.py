@@ -194,6 +194,7 @@ def test_traction_control_reads_only_what_the_sensors_measure():
         assert m.read <= fields, m.read - fields
 
 
+@pytest.mark.slow
 def test_on_thinner_ice_the_safeguards_cost_nothing_the_compensation_does():
     # icy_patch with its ice at mu 0.02 (x0.5) is where paper_tc stays worse than
     # uncompensated (+3.1 mm [2.9, 3.4] over 16 members). With the same trust gate and cap
@@ -320,6 +321,7 @@ def test_compensate_slip_false_is_honoured_and_keeps_the_cap():
     assert c.limiter is c.feedback  # the traction cap still limits the torques
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("mu", [0.2, 0.3])
 def test_runaway_case_paper_tc_never_diverges_where_uncompensated_does_not(mu):
     s = wmr_mj.load_scenario("wet_start", {"terrain.mu": mu})

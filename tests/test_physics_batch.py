@@ -69,7 +69,10 @@ def same(a: np.ndarray, b: np.ndarray) -> bool:
     return bool(np.array_equal(a, b, equal_nan=True))
 
 
-@pytest.mark.parametrize("tire", ["coulomb", "fiala", "magic_formula"])
+@pytest.mark.parametrize(
+    "tire",
+    ["coulomb", *(pytest.param(t, marks=pytest.mark.slow) for t in ("fiala", "magic_formula"))],
+)
 def test_a_member_gives_the_same_numbers_alone_and_in_any_batch(tire: str) -> None:
     pool = members(tire)
     alone = [record(BatchMujocoPlant([m], 1e-3), np.array([i])) for i, m in enumerate(pool)]

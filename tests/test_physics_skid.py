@@ -96,7 +96,7 @@ def test_a_turn_above_mu_g_skids(mu: float) -> None:
     assert excess.min() > 0.05
 
 
-@pytest.mark.parametrize("mu", [0.4, 0.1])
+@pytest.mark.parametrize("mu", [0.4, pytest.param(0.1, marks=pytest.mark.slow)])
 def test_skid_onset_is_at_mu_g(mu: float) -> None:
     # Ramp the demanded lateral acceleration slowly (0.1 mu g per second after the 1 s speed
     # ramp) and find the largest the floor sustains.

@@ -24,6 +24,8 @@ G = 9.81
 DT = 0.002
 CASTER_X = 0.45  # caster distance from the axle, m (assets/wmr.xml)
 TIRES = ("fiala", "magic_formula")
+TIERED = ("fiala", pytest.param("magic_formula", marks=pytest.mark.slow))
+"""Both models; the fast tier checks Fiala here, the full run both."""
 SPIN_INERTIA = 0.5 * (0.04 * PAPER.m) * PAPER.r**2  # a wheel, kg m^2
 
 
@@ -76,9 +78,9 @@ def inverse_slip(tire_model: str, force: float, fz: float, mu: float) -> float:
 # ------------------------------------------------------------------ steady slip
 
 
-@pytest.mark.parametrize("tire_model", TIRES)
+@pytest.mark.parametrize("tire_model", TIERED)
 @pytest.mark.parametrize("mu", [0.9, 0.4])
-@pytest.mark.parametrize("fraction", [0.25, 0.5])
+@pytest.mark.parametrize("fraction", [0.25, pytest.param(0.5, marks=pytest.mark.slow)])
 def test_steady_slip_matches_the_models_inverse(
     tire_model: str, mu: float, fraction: float
 ) -> None:
@@ -104,7 +106,7 @@ def test_steady_slip_matches_the_models_inverse(
     assert float(np.mean(ch["Fx_L"][steady])) == pytest.approx(traction, rel=0.01)
 
 
-@pytest.mark.parametrize("tire_model", TIRES)
+@pytest.mark.parametrize("tire_model", TIERED)
 def test_slip_is_a_tires_not_coulombs(tire_model: str) -> None:
     # The point of the tire models: at half the peak force a wheel slips by percent, where
     # MuJoCo's native contact creeps by 0.06 % (tests/test_physics.py).
@@ -126,8 +128,8 @@ def test_coulomb_reports_mujocos_friction_force() -> None:
     assert np.abs(ch["Fy_L"]).max() < 1e-3  # straight ahead: no side force
 
 
-@pytest.mark.parametrize("tire_model", TIRES)
-@pytest.mark.parametrize("fraction", [0.25, 0.4])
+@pytest.mark.parametrize("tire_model", TIERED)
+@pytest.mark.parametrize("fraction", [0.25, pytest.param(0.4, marks=pytest.mark.slow)])
 def test_cornering_slip_angle_matches_the_models_inverse(tire_model: str, fraction: float) -> None:
     # A steady left turn at 2 m/s demanding `fraction` of mu g sideways, held by a speed loop
     # on each wheel (tau = K (psi_ref - psi)); references ramped over 1 s. 2 m/s keeps the
@@ -169,8 +171,8 @@ def test_cornering_slip_angle_matches_the_models_inverse(tire_model: str, fracti
 # ------------------------------------------------------------------ traction limit
 
 
-@pytest.mark.parametrize("tire_model", TIRES)
-@pytest.mark.parametrize("mu", [0.4, 0.15])
+@pytest.mark.parametrize("tire_model", TIERED)
+@pytest.mark.parametrize("mu", [0.4, pytest.param(0.15, marks=pytest.mark.slow)])
 def test_wheels_spin_above_the_peak(tire_model: str, mu: float) -> None:
     _, ch = drive(tire_model, 1.5 * limit_torque(mu), 1.0, mu)
     late = ch["t"] > 0.5
@@ -185,8 +187,8 @@ def test_wheels_spin_above_the_peak(tire_model: str, mu: float) -> None:
         assert 0.5 * mu * load < force < 0.8 * mu * load
 
 
-@pytest.mark.parametrize("tire_model", TIRES)
-@pytest.mark.parametrize("mu", [0.4, 0.15])
+@pytest.mark.parametrize("tire_model", TIERED)
+@pytest.mark.parametrize("mu", [0.4, pytest.param(0.15, marks=pytest.mark.slow)])
 def test_traction_limit_agrees_with_coulomb(tire_model: str, mu: float) -> None:
     # The same torques for the tire model and for MuJoCo's Coulomb contact: 10 % below the
     # predicted limit (load transfer included) both roll, 10 % above both spin. The torque is
@@ -209,7 +211,8 @@ def test_traction_limit_agrees_with_coulomb(tire_model: str, mu: float) -> None:
 # ------------------------------------------------------------------ rest and loads
 
 
-@pytest.mark.parametrize("tire_model", TIRES)
+@pytest.mark.slow
+@pytest.mark.parametrize("tire_model", TIERED)
 def test_robot_at_rest_stays_at_rest(tire_model: str) -> None:
     initial = Pose(1.5, -2.0, 2.5)
     plant = MujocoPlant(PAPER, Terrain(0.9), MujocoParams(tire=tire_model), 1e-3, initial)
@@ -223,7 +226,7 @@ def test_robot_at_rest_stays_at_rest(tire_model: str) -> None:
     assert abs(meas.psi_L) < 1e-6 and abs(meas.psi_R) < 1e-6  # no jitter
 
 
-@pytest.mark.parametrize("tire_model", TIRES)
+@pytest.mark.parametrize("tire_model", TIERED)
 def test_a_small_push_settles_without_ringing(tire_model: str) -> None:
     # Low-speed regularisation: a torque pulse below the limit, then nothing. The contact
     # spring (the relaxation model at a standstill) is damped, so the wheel comes to rest.
@@ -246,7 +249,7 @@ def test_a_small_push_settles_without_ringing(tire_model: str) -> None:
     assert late.max() < 1e-4
 
 
-@pytest.mark.parametrize("tire_model", TIRES)
+@pytest.mark.parametrize("tire_model", TIERED)
 def test_one_steps_normal_load_is_usable(tire_model: str) -> None:
     # With condim 1 a contact has no friction rows, so a spinning wheel does not bounce as a
     # native sliding contact does: each step's load is within 1 % of the period's mean.
@@ -291,7 +294,7 @@ def test_split_friction_with_a_tire_model() -> None:
     assert math.hypot(tr.Fx_L, tr.Fy_L) == pytest.approx(0.1 * tr.normal_L, rel=0.03)
 
 
-@pytest.mark.parametrize("tire_model", TIRES)
+@pytest.mark.parametrize("tire_model", TIERED)
 def test_a_sideways_slide_stops_as_coulomb_and_springs_back_elastically(tire_model: str) -> None:
     # Shoved sideways at 1 m/s from rest: the wheels slide, the robot stops, then the patch's
     # elastic deflection unloads. The plant holds the deformation at the peak's while the
@@ -345,6 +348,7 @@ def test_tire_scenarios_and_their_suite() -> None:
     assert all(e.why for e in suite.expectations)
 
 
+@pytest.mark.slow
 def test_encoder_feedback_chatters_on_a_bare_wheels_spin_mode() -> None:
     # A finding, kept as a test. On a tire the wheel sits on a compliant contact (the spring
     # c_kappa F_z / sigma_x against the bare wheel's 0.004 kg m^2: a 56 Hz mode). The
@@ -373,7 +377,7 @@ def test_encoder_feedback_chatters_on_a_bare_wheels_spin_mode() -> None:
         assert metrics["rms_position_error_m"] < 0.05, tire_model
 
 
-@pytest.mark.parametrize("tire_model", TIRES)
+@pytest.mark.parametrize("tire_model", TIERED)
 @pytest.mark.parametrize(("mu", "speed"), [(0.04, 0.3), (0.9, 3.0)])
 def test_a_sliding_patch_is_held_at_the_peak(tire_model: str, mu: float, speed: float) -> None:
     # Shoved sideways past the peak: after a step the patch's stored deformation (the one the

@@ -54,7 +54,13 @@ def _times(params: ReferenceParams) -> np.ndarray:
     return np.array([t for t in ts if min(abs(t - k) for k in knots) > 10 * FD_STEP])
 
 
-@pytest.mark.parametrize("name", list(CASES))
+SLOW_CASES = ("line", "ramped_circle", "ramped_eight", "profile_steps", "profile_blends")
+"""Cases whose derivative check takes over a second: the full run checks them."""
+
+
+@pytest.mark.parametrize(
+    "name", [pytest.param(n, marks=pytest.mark.slow) if n in SLOW_CASES else n for n in CASES]
+)
 def test_pose_obeys_eq_8_and_derivatives_are_analytic(name: str) -> None:
     params = CASES[name]
     ref = make_reference(params)
@@ -116,6 +122,7 @@ def test_ramped_circle_stays_on_its_circle() -> None:
         assert math.hypot(s.x_r - cx, s.y_r - cy) == pytest.approx(radius, abs=1e-12)
 
 
+@pytest.mark.slow
 def test_figure_eight_closes_and_heading_is_continuous() -> None:
     p = CASES["figure_eight"]
     ref = make_reference(p)

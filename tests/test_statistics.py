@@ -73,25 +73,8 @@ def test_known_rate_intervals_clopper_pearson():
     assert half["ci95"] == pytest.approx([0.1871, 0.8129], abs=1e-4)  # tables of the exact CI
 
 
-def _m(rms, diverged=False):
-    return {"rms_position_error_m": rms, "diverged": diverged} | {
-        k: 0.0
-        for k in (
-            "max_position_error_m",
-            "rms_heading_error_rad",
-            "final_position_error_m",
-            "settling_time_s",
-            "effort_Nm2s",
-            "saturation_fraction",
-            "slip_estimate_rms_error",
-            "sim_time_s",
-            "wall_time_s",
-            "physics_steps",
-        )
-    }
-
-
-def test_compare_results_follows_the_json_contract():
+def test_compare_results_follows_the_json_contract(metrics_row):
+    _m = metrics_row
     a = [_m(0.10), _m(0.30, True), _m(0.20)]
     b = [_m(0.20), _m(0.20), _m(0.20)]
     out = compare_results({"s": {"A": a, "B": b}})

@@ -159,6 +159,8 @@ def serial(small_plan):
     return json.dumps(sweep.run(small_plan, LocalEngine(1)))
 
 
+@pytest.mark.xdist_group("sweep")
+@pytest.mark.slow
 def test_the_sweep_json_has_the_contracts_shape(small_plan, serial):
     data = json.loads(serial)
     assert data["axes"] == {"terrain.patches[0].mu": [0.05, 0.15, 0.6]}
@@ -176,10 +178,14 @@ def test_the_sweep_json_has_the_contracts_shape(small_plan, serial):
     assert len(set(rms)) == 3
 
 
+@pytest.mark.xdist_group("sweep")
+@pytest.mark.slow
 def test_two_workers_give_the_same_numbers_as_one(small_plan, serial):
     assert json.dumps(sweep.run(small_plan, LocalEngine(2))) == serial
 
 
+@pytest.mark.xdist_group("sweep")
+@pytest.mark.slow
 def test_a_worker_killed_mid_sweep_costs_only_its_batches(small_plan, serial):
     killed = []
 
@@ -205,6 +211,8 @@ class _Counting:
         return LocalEngine(1).map(fn, items, on_done)
 
 
+@pytest.mark.xdist_group("sweep")
+@pytest.mark.slow
 def test_resume_takes_finished_batches_from_the_cache(small_plan, serial, tmp_path):
     cache = Cache(tmp_path / "cache")
     first = _Counting()

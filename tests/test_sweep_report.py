@@ -91,6 +91,7 @@ def test_one_member_points_show_the_nominal_value_alone():
     assert "| 0.5 | paper | 0.125 | 0.5 | 1 |" in sweep_report.markdown_table(data)
 
 
+@pytest.mark.slow
 def test_a_png_per_metric(tmp_path):
     pytest.importorskip("matplotlib", reason="the plots extra is not installed")
     files = sweep_report.plot_files(tmp_path, "wet")

@@ -112,7 +112,9 @@ def _random_terrain(rng: np.random.Generator, n: int, span: float) -> Terrain:
     return Terrain(0.9, tuple(patches))
 
 
-@pytest.mark.parametrize(("n", "seed"), [(1, 0), (12, 1), (60, 2), (400, 3)])
+@pytest.mark.parametrize(
+    ("n", "seed"), [(1, 0), (12, 1), (60, 2), pytest.param(400, 3, marks=pytest.mark.slow)]
+)
 def test_index_gives_mu_at_exactly_and_a_conservative_clearance(n: int, seed: int) -> None:
     rng = np.random.default_rng(seed)
     terrain = _random_terrain(rng, n, 5.0)

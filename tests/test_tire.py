@@ -68,7 +68,9 @@ def test_small_slip_slopes_are_the_stiffnesses(model: str) -> None:
 
 
 @pytest.mark.parametrize("model", MODELS)
-@pytest.mark.parametrize("mu", [1.0, 0.3, 0.05])
+@pytest.mark.parametrize(
+    "mu", [*(pytest.param(m, marks=pytest.mark.slow) for m in (1.0, 0.3)), 0.05]
+)
 def test_peak_force_is_mu_times_the_load(model: str, mu: float) -> None:
     law = MODELS[model]
     kappas = np.linspace(0.0, 1.0, 20001)

@@ -8,20 +8,16 @@ import os
 import shlex
 import shutil
 import subprocess
-import sys
 import threading
 import time
-from pathlib import Path
 
 import mujoco
 import numpy as np
 import pytest
 
-from wmr_mj import load_scenario
 from wmr_mj.sim import simulate
 from wmr_mj.viz.viewer import KEY_EQUAL, KEY_MINUS, KEY_SPACE, ViewerObserver
 from xwd import read_xwd
-
 
 
 class FakeHandle:
