@@ -57,7 +57,13 @@ def cmd_run(args: argparse.Namespace) -> int:
         if metrics is None:
             metrics = out / f"{stem}.metrics.json"
     inputs = [resolve(args.scenario)[0]]  # a bundled file too: never write over the package
-    rrd_path, metrics_path = check_outputs([(rrd_label, rrd), (metrics_label, metrics)], inputs)
+    rrd_path, metrics_path, trace_path = check_outputs(
+        [(rrd_label, rrd), (metrics_label, metrics), ("--trace", args.trace)], inputs
+    )
+    if trace_path is not None:
+        from ..sim.export import trace_format
+
+        trace_format("--trace", trace_path)
     assert metrics_path is not None
     live, camera = live_options(args), camera_request(args, scenario)
     if camera is not None and rrd_path is None and live is None:
@@ -72,19 +78,23 @@ def cmd_run(args: argparse.Namespace) -> int:
             from ..viz import write_recording
 
             write_recording(rrd_path, [run], footage=[footage])
-        return _finish(scenario, name, run, rrd_path, metrics_path, watch)
+        if trace_path is not None:
+            from ..sim.export import write_trace
+
+            write_trace(trace_path, run)
+        return _finish(scenario, name, run, (rrd_path, metrics_path, trace_path), watch)
 
 
 def _finish(
-    scenario: Any,
-    name: str,
-    run: Any,
-    rrd_path: Any,
-    metrics_path: Any,
-    watch: Watching,
+    scenario: Any, name: str, run: Any, paths: tuple[Any, Any, Any], watch: Watching
 ) -> int:
-    """Write the metrics, print the summary (and what watching cost); the exit code."""
+    """Write the metrics, print the summary (and what watching cost); the exit code.
+
+    ``paths`` are the recording's, the metrics' and the trace's (None: not written).
+    """
     from ..atomic import write_text
+
+    rrd_path, metrics_path, trace_path = paths
 
     write_text(
         metrics_path,
@@ -108,6 +118,8 @@ def _finish(
     print(f"  metrics: {metrics_path}")
     if rrd_path is not None:
         print(f"  recording: {rrd_path}  (open with: rerun {rrd_path})")
+    if trace_path is not None:
+        print(f"  trace: {trace_path}")
     watch.report(run)
     return EXIT_FAILED if run.diverged_reason else EXIT_OK
 
@@ -139,6 +151,11 @@ def add_run_parser(sub: Any) -> None:
     )
     where.add_argument("--no-rrd", action="store_true", help="write no recording")
     run.add_argument("--metrics", help="metrics JSON path (default: OUT/..metrics.json)")
+    run.add_argument(
+        "--trace",
+        metavar="PATH",
+        help="also write the trace, a row a control period: PATH.parquet or PATH.csv",
+    )
     run.add_argument("--out", default="out", help="folder of default outputs (default: out)")
     add_watch_args(run, camera=True)
     run.set_defaults(func=cmd_run)

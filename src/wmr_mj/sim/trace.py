@@ -66,6 +66,18 @@ class Run:
     metrics: dict[str, float | bool] = field(default_factory=dict)
     diverged_reason: str | None = None
 
+    def to_frame(self) -> Any:
+        """The trace as a pandas DataFrame (pandas needed): :func:`wmr_mj.sim.export.to_frame`."""
+        from .export import to_frame
+
+        return to_frame(self)
+
+    def to_arrow(self) -> Any:
+        """The trace as a pyarrow Table with units: see :func:`wmr_mj.sim.export.to_arrow`."""
+        from .export import to_arrow
+
+        return to_arrow(self)
+
 
 def take_measurement(meas: BatchMeasurement, idx: np.ndarray | None) -> Any:
     """Members ``idx`` of a batch measurement (all for None); one member as floats."""

@@ -1,0 +1,135 @@
+"""A run's trace as a table: Arrow, pandas, and Parquet or CSV files with the channels' units.
+
+One row a control period, one column a channel of :data:`wmr_mj.sim.CHANNELS` (float64, in
+that order). :data:`UNITS` gives each channel's SI unit; a Parquet file carries it in each
+column's field metadata (key ``unit``), with the run's scenario, controller and member in the
+file's metadata. A CSV file has one header line of channel names and nothing else, so that
+any reader takes it as it is (NaN is an empty field); its units are those of :data:`UNITS`.
+pyarrow comes with rerun-sdk; pandas is needed only for :func:`to_frame`.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from ..errors import InputError
+
+if TYPE_CHECKING:
+    import pyarrow as pa
+
+    from .trace import Run
+
+UNITS: dict[str, str] = {
+    "t": "s",
+    "x": "m", "y": "m", "theta": "rad",
+    "x_r": "m", "y_r": "m", "theta_r": "rad", "v_r": "m/s", "omega_r": "rad/s",
+    "e_x": "m", "e_y": "m", "e_theta": "rad",
+    "v": "m/s", "omega": "rad/s", "skid_u": "m/s",
+    "tau_L": "N m", "tau_R": "N m",
+    "psi_L": "rad/s", "psi_R": "rad/s",
+    "slip_L": "1", "slip_R": "1",
+    "mu_L": "1", "mu_R": "1",
+    "normal_L": "N", "normal_R": "N",
+    "contact_L": "1", "contact_R": "1",
+    "Fx_L": "N", "Fx_R": "N", "Fy_L": "N", "Fy_R": "N",
+    "slip_angle_L": "rad", "slip_angle_R": "rad",
+    "v_c": "m/s", "omega_c": "rad/s",
+    "slip_L_hat": "1", "slip_R_hat": "1",
+    "d_hat_v": "N", "d_hat_omega": "N m",
+    "m_hat": "kg", "I_hat": "kg m^2",
+}  # fmt: skip
+"""Channel -> SI unit (``"1"``: a ratio, a friction coefficient or a 1.0/0.0 flag)."""
+
+FORMATS: dict[str, str] = {".parquet": "parquet", ".csv": "csv"}
+"""File suffix -> trace file format."""
+
+
+def trace_format(label: str, path: str | os.PathLike[str]) -> str:
+    """The format of a trace file by its suffix (lower case), checked before a run.
+
+    Raises:
+        InputError: the suffix is neither ``.parquet`` nor ``.csv``, naming ``label``.
+    """
+    suffix = Path(os.fspath(path)).suffix.lower()
+    if suffix not in FORMATS:
+        raise InputError(
+            f"{label} {os.fspath(path)}: unknown suffix {suffix or '(none)'!r}; "
+            "expected .parquet or .csv"
+        )
+    return FORMATS[suffix]
+
+
+def _columns(run: Run) -> list[str]:
+    from .trace import CHANNELS
+
+    return [c for c in CHANNELS if c in run.trace]
+
+
+def to_arrow(run: Run) -> pa.Table:
+    """The trace as an Arrow table: a float64 column a channel, its unit in its metadata.
+
+    The table's metadata holds ``scenario``, ``controller``, ``member`` and ``control_dt``
+    (s), as text.
+    """
+    import pyarrow as pa
+
+    fields, arrays = [], []
+    for name in _columns(run):
+        fields.append(pa.field(name, pa.float64(), metadata={"unit": UNITS[name]}))
+        arrays.append(pa.array(run.trace[name], type=pa.float64()))
+    meta = {
+        "scenario": run.scenario.name,
+        "controller": run.controller,
+        "member": str(run.scenario.member),
+        "control_dt": repr(run.scenario.plant.control_dt),
+    }
+    return pa.Table.from_arrays(arrays, schema=pa.schema(fields, metadata=meta))
+
+
+def to_frame(run: Run) -> Any:
+    """The trace as a pandas DataFrame, a column a channel; ``attrs["units"]`` has the units.
+
+    Raises:
+        ImportError: pandas is not installed.
+    """
+    try:
+        import pandas as pd
+    except ImportError:
+        raise ImportError(
+            "Run.to_frame() needs pandas: pip install pandas (or use Run.to_arrow())"
+        ) from None
+    names = _columns(run)
+    frame = pd.DataFrame({name: run.trace[name] for name in names}, columns=names)
+    frame.attrs["units"] = {name: UNITS[name] for name in names}
+    frame.attrs["scenario"], frame.attrs["controller"] = run.scenario.name, run.controller
+    frame.attrs["member"] = run.scenario.member
+    return frame
+
+
+def write_trace(path: str | os.PathLike[str], run: Run) -> None:
+    """Write the trace to ``path`` atomically, as Parquet or CSV by its suffix.
+
+    Raises:
+        InputError: the suffix is neither ``.parquet`` nor ``.csv``.
+        OutputError: the file cannot be written.
+    """
+    import pyarrow as pa
+
+    from ..atomic import atomic_path
+
+    kind = trace_format("trace", path)
+    table = to_arrow(run)
+    with atomic_path(path) as tmp:
+        if kind == "parquet":
+            import pyarrow.parquet as pq
+
+            pq.write_table(table, tmp)
+        else:
+            import pyarrow.compute as pc
+            import pyarrow.csv as pcsv
+
+            # NaN as an empty field: a blank cell in a spreadsheet, NaN in pandas and numpy.
+            blank = [pc.if_else(pc.is_nan(col), None, col) for col in table.columns]
+            pcsv.write_csv(pa.Table.from_arrays(blank, schema=table.schema), tmp)
