@@ -108,7 +108,7 @@ def to_frame(run: Run) -> Any:
     return frame
 
 
-def write_trace(path: str | os.PathLike[str], run: Run) -> None:
+def write_trace(path: str | Path, run: Run) -> None:
     """Write the trace to ``path`` atomically, as Parquet or CSV by its suffix.
 
     Raises:
