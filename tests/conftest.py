@@ -32,6 +32,8 @@ default_gl()
 TIERS = ("slow", "gui", "cluster")
 """The markers that take a test out of the fast tier."""
 
+pytest_plugins = ("pytester",)  # tests/test_tiers.py runs pytest on made-up tests
+
 
 # ------------------------------------------------------------------------------------ tiers
 
