@@ -61,10 +61,9 @@ def test_registry_has_the_papers_variants_with_their_own_defaults() -> None:
     "name",
     [
         "paper",
-        "open_loop",
         *(
             pytest.param(n, marks=pytest.mark.slow)
-            for n in ("uncompensated", "no_dob", "kanayama_pi")
+            for n in ("uncompensated", "no_dob", "kanayama_pi", "open_loop")
         ),
     ],
 )

@@ -182,7 +182,7 @@ def test_whole_periods_on_patchy_ground_are_exactly_single_steps_with_mu_below_t
     assert (counts["rolled_back"] > 0) == (caution == 0.0), counts
 
 
-@pytest.mark.parametrize("caution", [3.0, 0.0])
+@pytest.mark.parametrize("caution", [3.0, pytest.param(0.0, marks=pytest.mark.slow)])
 def test_the_lone_float_plant_is_its_batch_of_one_bit_for_bit_on_patchy_ground(
     caution: float,
 ) -> None:

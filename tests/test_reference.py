@@ -54,7 +54,10 @@ def _times(params: ReferenceParams) -> np.ndarray:
     return np.array([t for t in ts if min(abs(t - k) for k in knots) > 10 * FD_STEP])
 
 
-SLOW_CASES = ("line", "ramped_circle", "ramped_eight", "profile_steps", "profile_blends")
+SLOW_CASES = (
+    "line", "ramped_circle", "ramped_eight", "profile_steps", "profile_blends",
+    "straight_circle_limit",
+)  # fmt: skip
 """Cases whose derivative check takes over a second: the full run checks them."""
 
 

@@ -67,7 +67,7 @@ def test_small_slip_slopes_are_the_stiffnesses(model: str) -> None:
     assert dfy == pytest.approx(-C_A * FZ, rel=1e-6)
 
 
-@pytest.mark.parametrize("model", MODELS)
+@pytest.mark.parametrize("model", ["fiala", pytest.param("magic_formula", marks=pytest.mark.slow)])
 @pytest.mark.parametrize(
     "mu", [*(pytest.param(m, marks=pytest.mark.slow) for m in (1.0, 0.3)), 0.05]
 )
