@@ -274,3 +274,14 @@ def test_an_ensemble_recording_overlays_every_members_path(tmp_path):
         assert {f"/{c}/members/1", f"/{c}/members/2"} <= paths, paths
         assert f"/{c}/members/0" not in paths  # the nominal member is the full run itself
         assert f"/{c}/path" in paths and any(p.startswith(f"/{c}/trace/") for p in paths)
+
+
+def test_a_short_ensemble_recording_has_the_other_members_paths(tmp_path):
+    # The fast tier's ensemble recording: 2 members of 0.2 s, one controller, one process.
+    rrd = tmp_path / "e.rrd"
+    args = ["compare", "split_mu", "--controllers", "uncompensated", "--members", "2"]
+    args += ["--set", "duration=0.2", "--set", "eval_window=[0.0, 0.2]", "--workers", "1"]
+    assert main([*args, "--rrd", str(rrd)]) == 0
+    paths = _entity_paths(rrd)
+    assert "/uncompensated/members/1" in paths and "/uncompensated/members/0" not in paths
+    assert "/uncompensated/path" in paths

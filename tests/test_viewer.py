@@ -97,6 +97,19 @@ def test_speed_out_of_range_is_bad_input(short):
         ViewerObserver(short(), speed=2.0)
 
 
+def test_no_display_is_bad_input_before_the_run(tmp_path, monkeypatch, capsys):
+    # The fast tier's view command, in-process; the test below runs the console script.
+    from wmr_mj.cli import main
+
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    out = tmp_path / "v.rrd"
+    assert main(["view", "dry_circle", "--rrd", str(out), "--metrics", str(tmp_path / "m")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "no display" in err
+    assert not list(tmp_path.iterdir())
+
+
 @pytest.mark.slow
 def test_no_display_is_one_line_and_exit_2(tmp_path, wmr_mj_exe):
     env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
