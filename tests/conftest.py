@@ -58,15 +58,18 @@ def _tiered(config: pytest.Config) -> bool:
 def pytest_report_header(config: pytest.Config) -> str:
     if _tiered(config):
         return "tier: fast (slow, gui and cluster tests deselected; pytest --full runs them)"
-    return "tier: every test selected"
+    return "tier: none (--full, -m EXPR or the tests named select)"
 
 
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
     if not _tiered(config):
         return
-    keep = [item for item in items if not any(item.get_closest_marker(m) for m in TIERS)]
-    if len(keep) < len(items):
-        config.hook.pytest_deselected(items=[item for item in items if item not in keep])
+    keep: list[pytest.Item] = []
+    drop: list[pytest.Item] = []
+    for item in items:
+        (drop if any(item.get_closest_marker(m) for m in TIERS) else keep).append(item)
+    if drop:
+        config.hook.pytest_deselected(items=drop)
         items[:] = keep
 
 
