@@ -69,7 +69,10 @@ def same(a: np.ndarray, b: np.ndarray) -> bool:
     return bool(np.array_equal(a, b, equal_nan=True))
 
 
-@pytest.mark.parametrize("tire", ["coulomb", "fiala", "magic_formula"])
+@pytest.mark.parametrize(
+    "tire",
+    ["coulomb", *(pytest.param(t, marks=pytest.mark.slow) for t in ("fiala", "magic_formula"))],
+)
 def test_a_member_gives_the_same_numbers_alone_and_in_any_batch(tire: str) -> None:
     pool = members(tire)
     alone = [record(BatchMujocoPlant([m], 1e-3), np.array([i])) for i, m in enumerate(pool)]
@@ -179,7 +182,7 @@ def test_whole_periods_on_patchy_ground_are_exactly_single_steps_with_mu_below_t
     assert (counts["rolled_back"] > 0) == (caution == 0.0), counts
 
 
-@pytest.mark.parametrize("caution", [3.0, 0.0])
+@pytest.mark.parametrize("caution", [3.0, pytest.param(0.0, marks=pytest.mark.slow)])
 def test_the_lone_float_plant_is_its_batch_of_one_bit_for_bit_on_patchy_ground(
     caution: float,
 ) -> None:
