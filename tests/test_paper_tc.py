@@ -108,11 +108,6 @@ def test_spin_while_skidding_sets_no_cap_but_keeps_the_cap_in_force():
     settle_torque(g, 0, 0.3)
     g.observe(0, 1.0, 0.5, True)  # a spin while skidding: held where it was, not lowered
     assert g.cap[0] == pytest.approx(0.8 * 2.5 + 5.0 * DT)
-    # the switch restores the old rule: the skid's spin caps at 0.8 of 0.3 N m
-    old = guard(backoff=0.8, skid_lowers_cap=True)
-    settle_torque(old, 0, 0.3)
-    old.observe(0, 1.0, 0.5, True)
-    assert old.cap[0] == pytest.approx(0.8 * 0.3)
 
 
 def test_spin_onset_cap_never_below_the_traction_the_body_showed():

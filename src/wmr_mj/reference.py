@@ -199,7 +199,7 @@ def _figure_eight_path(p: ReferenceParams) -> PathFn:
         dcross = d1x * d3y - d1y * d3x  # d/dphi of cross (the d2 x d2 term vanishes)
         dW = (dcross * V2 - cross * 2.0 * dot) / (V2 * V2)
         # libm's atan2, element by element: numpy's differs from it in the last bit for ~8 %
-        # of arguments, and this keeps the references (and runs) of before the batched loop
+        # of arguments, and the references must be the ones math.atan2 gives, bit for bit
         angle = np.fromiter(map(math.atan2, d1y.tolist(), d1x.tolist()), np.float64, d1y.size)
         heading = -0.5 * math.pi + ops.remainder_2pi(angle.reshape(d1y.shape) + 0.5 * math.pi)
         x = x0 + ca * px - sa * py

@@ -214,7 +214,7 @@ INTERNAL_CHANNELS: tuple[str, ...] = (
 #
 # The batched loop runs B members (robots) together: every field below but ``t`` is a float64
 # array of shape (B,), member i in row i, with the meaning and unit of the scalar class of the
-# same name. A member's numbers must not depend on the batch it runs in (see the README).
+# same name. A member's numbers must not depend on the batch it runs in (docs/architecture.md).
 
 
 @dataclass(frozen=True, slots=True)

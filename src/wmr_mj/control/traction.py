@@ -5,63 +5,32 @@ bound and rate limit (its parameters), and :class:`TractionControl` as both its 
 policy (the trust gate) and its torque limiter (the cap). ``compensate_slip = false`` keeps
 the cap and feeds back ``A(0)``.
 
-The paper assumes slip is "extremely small" (Assumption 1). On Coulomb contact it is not:
-once the demanded traction exceeds ``mu N`` the wheel spins, the slip estimate grows, the
-compensated loop ``A(s_hat)^-1 z_c`` asks for still more wheel speed, and the wheel spins
-more; the literal compensation feeds the spin. ``paper_tc`` keeps the compensation where it
-is meant to work (moderate slip) and stops it from feeding a spin:
+The paper assumes slip is "extremely small" (Assumption 1). On Coulomb contact, once the
+demanded traction exceeds ``mu N`` the wheel spins, and the compensated loop
+``A(s_hat)^-1 z_c`` asks for still more wheel speed: the literal compensation feeds the spin.
+``paper_tc`` keeps the compensation where slip is moderate and stops it feeding a spin:
 
 1. **Bounded, rate-limited estimate** (:class:`~wmr_mj.control.slip.SlipEstimator`
-   options): ``|s_hat| <= slip_bound`` (0.5) and at most ``slip_rate_limit`` (25 /s, 0.05 a
-   period at 500 Hz) so one bad sample cannot swing the wheel-speed command. No low-pass by
-   default: measured on ``icy_patch`` and ``wet_start``, a 0.05 s filter with a 2 /s rate
-   limit made the compensation lag the slip and cost 20-30 % RMS error.
-2. **Trust gate**: a wheel whose instantaneous slip ``1 - v'/v_wheel`` (robust form, no
-   filter) exceeds ``spin_threshold`` in magnitude is spinning away (or locked); its feedback falls
-   back to ``A(0)`` (``s = 0``) until ``hold_time`` after the spin ends. Feeding back the
-   encoder speed of a spinning wheel makes the loop see the wheel's speed, so the velocity
-   loop itself pulls the wheel back toward the ground speed.
-   While the body skids sideways (lateral skid angle beyond ``skid_threshold``) neither
-   wheel is trusted: the friction budget is spent on cornering, and compensating
-   longitudinal slip would take more of it. Trust changes move the slip the feedback uses
-   at ``blend_rate`` (0.5 /s), never in a jump. A blend is itself a signal the velocity
-   loop acts on: moving ``s`` at ``ds/dt`` shifts the fed-back speed ``(1 - s) v_wheel`` as
-   an acceleration of ``v_wheel ds/dt`` the body never had. At 0.5 /s that is 0.5-1 m/s^2
-   at the scenarios' 1-2 m/s, the order of the traction a slick patch gives (0.4 m/s^2 on
-   ``icy_patch``'s ice); at the former 2 /s it was 2-4 m/s^2, and on ``icy_patch`` two
-   members of 16 lost 3 cm to it (+4.0 mm [0.4, 11] against ``uncompensated``; +0.2 mm
-   [0.0, 0.4] at 0.5 /s). The threshold 0.15 lies past the force peak of
-   typical tyre curves (slip 0.1-0.15; under Coulomb contact any slip beyond about 1 % is
-   already sliding): beyond it more wheel speed buys no more traction. With 0.3, a wheel
-   of ``figure_eight_wet`` sat at 0.17 slip, trusted, and the compensation drove it to 0.8.
-   ``spin_confirm`` (10 ms, 5 periods at 500 Hz) debounces the test: on ``noisy_circle`` a
-   quantised encoder difference alone reaches 8 % slip, and without the debounce false
-   spins capped the torques and lost the path.
-3. **Traction control**: at the spin's onset the wheel's torque is capped at
-   ``backoff`` times the torque it carried (its 50 ms average: the traction limit was just
-   found to lie below it); the cap is held while the wheel spins and then relaxes toward
-   the actuator limit at ``cap_recovery`` N m/s. The observer is fed the capped torque, so
-   it does not mistake the cap for a disturbance to cancel.
-   **A spin that begins while the body skids sets no cap** (``skid_lowers_cap = false``):
-   the cap in force is kept, held while the wheel spins and recovered after, but not
-   lowered. The rule: a spin's onset measures the longitudinal traction limit only when
-   the drive torque is what broke the contact loose. In a lateral skid the contact already
-   slides, sideways, because the cornering force has taken the friction budget; any torque
-   then turns into wheel slip (on ``wet_patch`` the wheels spin at 0.2-0.5 N m), so the
-   torque the wheel carried says nothing about what the ground gives once the skid ends.
-   With the old rule (a cap at 0.8 of that torque, recovering at 5 N m/s) ``paper_tc`` left
-   the patch held to about 1.8 N m where ``uncompensated`` used 2.9 N m, and lost
-   +36 mm [20, 60] on ``wet_patch``. The skid gate of 2. already makes the feedback the
-   encoders' during the skid, as ``uncompensated``'s; with this rule the torque is
-   ``uncompensated``'s too, up to the cap found before the skid. A cap found outside a skid
-   still holds during one: on Magic Formula tyres, whose grip falls past the peak, that
-   bound is what keeps a sliding wheel from sliding further.
-   **The onset cap is never below the traction the body shows** (``traction_floor``): the
-   torque each wheel's share of ``m dv/dt`` and ``I domega/dt`` needs (pose rates, 50 ms),
-   scaled by the share of the acceleration along the heading (in a turn a spinning wheel
-   also takes the cornering force). The torque average lags a rising torque: on
-   ``wet_start`` it capped at 0.65 N m where the body showed 1.0 N m (+3.2 mm against
-   ``uncompensated``, -2.1 mm with the floor; docs/paper-tc.md).
+   options): ``|s_hat| <= slip_bound``, changing by at most ``slip_rate_limit`` a second, so
+   one bad sample cannot swing the wheel-speed command.
+2. **Trust gate**: a wheel whose instantaneous slip ``1 - v'/v_wheel`` stays beyond
+   ``spin_threshold`` for ``spin_confirm`` is spinning (or locked): past the force peak of
+   typical tyre curves more wheel speed buys no traction, so its feedback falls back to its
+   encoder, ``A(0)``, until ``hold_time`` after the spin. While the body skids sideways
+   (skid angle beyond ``skid_threshold``) neither wheel is trusted: the cornering force has
+   taken the friction budget. Trust moves the fed-back slip at ``blend_rate``, never in a
+   jump, because a blend shifts the fed-back speed like an acceleration ``v_wheel ds/dt``
+   the body never had; it must stay of the order of what a slick patch gives.
+3. **Traction control**: at a spin's onset the wheel's torque is capped at ``backoff``
+   times its 50 ms torque average, never below the torque that the traction the body shows
+   needs (``traction_floor``: ``m dv/dt``, ``I domega/dt`` from the pose rates, along the
+   heading); the cap is held while the wheel spins and recovers at ``cap_recovery`` after.
+   A spin that begins while the body skids sets no cap (a contact already sliding sideways
+   carries a torque that says nothing of the longitudinal limit); the cap in force is kept.
+   The observer is fed the capped torque, so it does not cancel the cap as a disturbance.
+
+The measurements behind each threshold and the alternatives rejected are in
+``docs/paper-tc.md``.
 """
 
 from __future__ import annotations
@@ -90,12 +59,12 @@ class PaperTCParams(PaperParams):
         skid_threshold: lateral skid angle ``|u| / max(|v|, 0.1 m/s)`` above which the body
             counts as skidding, rad: the friction budget is spent on cornering, so neither
             wheel's estimate is trusted (compensation would take more longitudinal force).
+        blend_rate: rate at which the fed-back slip moves toward its trusted value (the
+            estimate, or 0 for a wheel not trusted), 1/s.
         hold_time: time after a spin ends before the wheel's estimate is trusted again, s.
         backoff: torque cap at spin onset as a fraction of the torque then applied, in (0, 1].
         cap_recovery: rate at which the cap returns to the actuator limit, N m/s.
         cap_min: the cap never goes below this, N m.
-        skid_lowers_cap: whether a spin that begins while the body skids lowers the cap
-            (false: it does not, see the module docstring; true: the former rule).
         traction_floor: whether a spin's onset cap is never set below the torque that
             carried the traction the pose rates showed along the heading (see the module
             docstring); false: the cap is ``backoff`` times the torque average alone.
@@ -112,7 +81,6 @@ class PaperTCParams(PaperParams):
     backoff: float = 0.8
     cap_recovery: float = 5.0
     cap_min: float = 0.1
-    skid_lowers_cap: bool = False
     traction_floor: bool = True
 
     def __post_init__(self) -> None:
@@ -129,12 +97,6 @@ class PaperTCParams(PaperParams):
         require(0 < self.backoff <= 1, "backoff", "a number in (0, 1]", self.backoff)
         require(self.cap_recovery > 0, "cap_recovery", "a number > 0 (N m/s)", self.cap_recovery)
         require(self.cap_min >= 0, "cap_min", "a number >= 0 (N m)", self.cap_min)
-        require(
-            isinstance(self.skid_lowers_cap, bool),
-            "skid_lowers_cap",
-            "true or false",
-            self.skid_lowers_cap,
-        )
         require(
             isinstance(self.traction_floor, bool),
             "traction_floor",
@@ -177,7 +139,6 @@ class TractionGuard:
         self._recover = each("cap_recovery") * dt
         cap_min = each("cap_min")
         self._cap_min = ops.where(cap_min < limit, cap_min, limit)  # min(cap_min, limit)
-        self._skid_lowers = each("skid_lowers_cap")
         self._floor = each("traction_floor")
         self._limit = limit
         self._min_speed = min_speed
@@ -218,7 +179,7 @@ class TractionGuard:
         lowered = ops.where(onset < cap, onset, cap)  # min(cap, onset)
         lowered = ops.where(lowered > self._cap_min, lowered, self._cap_min)  # max(cap_min, .)
         # a spin's onset is a traction measurement only while the body does not skid
-        measured = ops.logical_not(skidding) | self._skid_lowers
+        measured = ops.logical_not(skidding)
         onset_now = spin & ops.logical_not(self.spinning[wheel]) & measured
         cap = ops.where(onset_now, lowered, cap)
         self.spinning[wheel] = spin

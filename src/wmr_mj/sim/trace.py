@@ -29,7 +29,7 @@ CHANNELS: tuple[str, ...] = (
     "Fx_L", "Fx_R", "Fy_L", "Fy_R", "slip_angle_L", "slip_angle_R",
     *INTERNAL_CHANNELS,
 )  # fmt: skip
-"""Trace channels, SI units: see the README's table. Truth: x..theta, v, omega, skid_u, slip_*,
+"""Trace channels, SI units: see docs/comparisons.md. Truth: x..theta, v, omega, skid_u, slip_*,
 mu_*, normal_*, contact_* (1.0/0.0), Fx_*, Fy_* (tangential wheel forces), slip_angle_*.
 Measurement: psi_* (encoder rates). Controller: tau_* (commanded, saturated), and the internals
 (NaN where a controller has none)."""
