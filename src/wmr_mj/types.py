@@ -50,7 +50,12 @@ class RobotParams:
 
 @dataclass(frozen=True)
 class Pose:
-    """A planar pose: position of the axle centre (m) and heading (rad)."""
+    """A planar pose: position of the axle centre and heading.
+
+    Attributes:
+        x, y: position of the axle centre, m.
+        theta: heading, rad.
+    """
 
     x: float = 0.0
     y: float = 0.0
