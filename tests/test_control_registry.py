@@ -1,4 +1,4 @@
-"""A controller written as the README's "Adding a controller" says runs without another file."""
+"""A controller written as docs/controllers.md's "Adding a controller" says runs alone."""
 
 from __future__ import annotations
 
@@ -13,12 +13,12 @@ import pytest
 import wmr_mj
 from wmr_mj.control import registry
 
-README = (Path(__file__).resolve().parents[1] / "README.md").read_text(encoding="utf-8")
+PAGE = Path(__file__).resolve().parents[1] / "docs" / "controllers.md"
 
 
 def _section_module() -> str:
-    section = README.split("## Adding a controller", 1)[1].split("\n## ", 1)[0]
-    (code,) = re.findall(r"```py\n(.*?)```", section, flags=re.S)
+    section = PAGE.read_text(encoding="utf-8").split("## Adding a controller", 1)[1]
+    (code,) = re.findall(r"```python\n(.*?)```", section.split("\n## ", 1)[0], flags=re.S)
     return code
 
 

@@ -81,7 +81,7 @@ def test_a_name_of_255_bytes_is_written(work):
 
 
 def test_a_symlinked_output_is_written_through(work):
-    # The README: a symbolic link is written through; the file it points to is replaced,
+    # docs/cli.md: a symbolic link is written through; the file it points to is replaced,
     # the link stays a link.
     (work / "real").mkdir()
     target = work / "real" / "m.json"

@@ -106,16 +106,17 @@ def test_an_unreachable_scheduler_from_the_environment_is_exit_2_quickly(
 
 
 def _readme_sweeps():
-    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text(encoding="utf-8")
+    root = Path(__file__).resolve().parents[1]
+    text = "".join((root / f).read_text(encoding="utf-8") for f in ("README.md", "docs/sweeps.md"))
     lines = []
-    for block in re.findall(r"```bash\n(.*?)```", readme, flags=re.S):
+    for block in re.findall(r"```bash\n(.*?)```", text, flags=re.S):
         lines += [line.split("  #")[0].strip() for line in block.splitlines()]
     return [line for line in lines if line.startswith("wmr-mj sweep ")]
 
 
 @pytest.mark.parametrize("command", _readme_sweeps())
 def test_the_readme_sweep_runs_shortened(command, tmp_path, monkeypatch):
-    # The README's own command, with 1 member and 1 s runs instead of minutes of work.
+    # The README's and docs/sweeps.md's commands, with 1 member and 1 s runs.
     pytest.importorskip("matplotlib", reason="the plots extra is not installed")
     monkeypatch.chdir(tmp_path)
     argv = shlex.split(command)[1:]
@@ -128,4 +129,4 @@ def test_the_readme_sweep_runs_shortened(command, tmp_path, monkeypatch):
 
 
 def test_the_readme_shows_a_sweep():
-    assert _readme_sweeps(), "the README's sweep section lost its command"
+    assert len(_readme_sweeps()) >= 2, "the README or docs/sweeps.md lost its sweep command"

@@ -161,7 +161,7 @@ def _shows_scene(img: np.ndarray) -> bool:
 
 
 def test_view_under_xvfb_shows_the_scene_and_writes_outputs(xvfb, tmp_path):
-    """The README's ``view`` command, shortened to 4 s, with screenshots while it runs."""
+    """docs/watching.md's ``view`` command, shortened to 4 s, with screenshots while it runs."""
     from test_watch_cli import watching_commands
 
     (command,) = [c for c in watching_commands() if c.startswith("wmr-mj view ")]

@@ -102,18 +102,18 @@ def test_each_viewing_flag_is_in_help(capsys):
             assert flag in text, (command, flag)
 
 
-# ------------------------------------------------------------------ the README's commands
+# ------------------------------------------------------- the commands of docs/watching.md
 
-README = (Path(__file__).resolve().parents[1] / "README.md").read_text(encoding="utf-8")
+WATCHING = (Path(__file__).resolve().parents[1] / "docs" / "watching.md").read_text("utf-8")
 
 
 def watching_commands() -> list[str]:
-    section = README.split("## Watching a run", 1)[1].split("\n## ", 1)[0]
+    section = WATCHING.split("## Live", 1)[1].split("\n## ", 1)[0]
     (block,) = re.findall(r"```sh\n(.*?)```", section, flags=re.S)
     return [line.split("  #")[0].strip() for line in block.splitlines() if line.strip()]
 
 
-def test_the_readme_has_a_command_for_each_flag():
+def test_the_watching_page_has_a_command_for_each_flag():
     text = " ".join(watching_commands())
     for flag in ("--spawn", "--connect", "--serve-web", "--camera", "--rrd", "compare", "view"):
         assert flag in text, flag
