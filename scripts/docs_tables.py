@@ -393,7 +393,9 @@ def gate(e: Any) -> str:
         return f"beats `{e.baseline}` on {metric} on >= {e.win_rate_min:g} of the members"
     bound = f"{e.diff_max:g}"
     if e.diff_rel:
-        bound += f" {'+' if e.diff_rel > 0 else '-'} {abs(e.diff_rel):g} x mean(`{e.baseline}`)"
+        share = f"{abs(e.diff_rel):g} x mean(`{e.baseline}`)"
+        sign = "" if e.diff_rel > 0 else "-"
+        bound = f"{sign}{share}" if not e.diff_max else f"{bound} {sign or '+'} {share}"
     return (
         f"upper end of the 95 % interval of mean(`{e.controller}` - `{e.baseline}`) of "
         f"{metric} <= {bound}"
