@@ -203,7 +203,7 @@ def _table_rows(
     where: str,
     default: Any,
     relations: dict[str, list[str]],
-    base: dict[str, Any],
+    bases: list[dict[str, Any]],
     skip: frozenset[str] = frozenset(),
 ) -> list[str]:
     """The rows of table ``where`` (dotted) filled by dataclass ``cls``."""
@@ -218,7 +218,7 @@ def _table_rows(
         star = re.sub(r"^controller\.[^.]+\.", "controller.*.", key)
         found = list(dict.fromkeys(relations.get(key, []) + relations.get(star, [])))
         shapes = {_shape(w) for w in found}
-        for probe in _probes(hint):
+        for base, probe in [(b, p) for b in bases for p in _probes(hint)]:
             overrides = dict(base)
             if "[0]." in key:  # a list of tables: a valid item with this field changed
                 head, field = key.split("[0].")
@@ -251,11 +251,11 @@ def _section(
     where: str,
     default: Any,
     relations: dict[str, list[str]],
-    base: dict[str, Any] | None = None,
+    bases: list[dict[str, Any]] | None = None,
     skip: frozenset[str] = frozenset(),
 ) -> str:
     head = "| key | type | default | unit | check | meaning |\n|---|---|---|---|---|---|"
-    rows = _table_rows(cls, where, default, relations, base or {}, skip)
+    rows = _table_rows(cls, where, default, relations, bases or [{}], skip)
     return f"### {title}\n\n{head}\n" + "\n".join(rows) + "\n"
 
 
@@ -293,6 +293,7 @@ def scenario_keys() -> str:
     ideal = from_dict({"plant": {"kind": "ideal"}}, FILE)
     circle = {"shape": "circle", "center": [0.0, 0.0], "radius": 1.0}
     rect = {"shape": "rect", "x": [0.0, 1.0], "y": [0.0, 1.0]}
+    strip = {"shape": "strip", "y": [0.0, 1.0]}
     parts = [
         _section("Top level", top, "", s, rel),
         _section(
@@ -305,25 +306,17 @@ def scenario_keys() -> str:
             "plant.ideal",
             ideal.plant.ideal,
             rel,
-            {"plant.kind": "ideal"},
+            [{"plant.kind": "ideal"}],
         ),
         _section("`[robot]`", RobotParams, "robot", s.robot, rel),
         _section("`[terrain]`", Terrain, "terrain", s.terrain, rel),
         _section(
-            "`[[terrain.patches]]` (a circle)",
+            "`[[terrain.patches]]`",
             Patch,
             "terrain.patches[0]",
-            Patch(**{**circle, "center": (0.0, 0.0)}),
+            None,
             rel,
-            {"terrain.patches": [circle]},
-        ),
-        _section(
-            "`[[terrain.patches]]` (a rect)",
-            Patch,
-            "terrain.patches[0]",
-            Patch(**{**rect, "x": (0.0, 1.0), "y": (0.0, 1.0)}),
-            rel,
-            {"terrain.patches": [rect]},
+            [{"terrain.patches": [item]} for item in (rect, circle, strip)],
         ),
         _section("`[reference]`", ReferenceParams, "reference", s.reference, rel),
         _section("`[initial]`", Pose, "initial", s.initial, rel),
