@@ -50,7 +50,12 @@ class RobotParams:
 
 @dataclass(frozen=True)
 class Pose:
-    """A planar pose: position of the axle centre (m) and heading (rad)."""
+    """A planar pose: position of the axle centre and heading.
+
+    Attributes:
+        x, y: position of the axle centre, m.
+        theta: heading, rad.
+    """
 
     x: float = 0.0
     y: float = 0.0
@@ -214,7 +219,7 @@ INTERNAL_CHANNELS: tuple[str, ...] = (
 #
 # The batched loop runs B members (robots) together: every field below but ``t`` is a float64
 # array of shape (B,), member i in row i, with the meaning and unit of the scalar class of the
-# same name. A member's numbers must not depend on the batch it runs in (see the README).
+# same name. A member's numbers must not depend on the batch it runs in (docs/architecture.md).
 
 
 @dataclass(frozen=True, slots=True)
