@@ -9,6 +9,7 @@ Public API::
     run.trace["x"], run.metrics["rms_position_error_m"]
     wmr_mj.write_recording("wet.rrd", [run])
     members = wmr_mj.ensemble(scenario, members=8)  # member 0 is the scenario itself
+    study = wmr_mj.tune(["wet_patch"], "paper_tc", trials=64, members=8)  # .json, .best_params
 
 The names are imported on first use (PEP 562), so ``import wmr_mj`` and the ``wmr-mj``
 command start without loading numpy and MuJoCo: a Ctrl-C during start-up then meets the
@@ -27,6 +28,7 @@ if TYPE_CHECKING:
     from .control.registry import controllers
     from .control.registry import register as register_controller
     from .experiments.ensemble import ensemble
+    from .experiments.tune import tune
     from .scenario import Scenario, load_scenario
     from .sim import CHANNELS, Run, simulate, simulate_batch
 
@@ -41,6 +43,7 @@ _LAZY = {
     "load_scenario": "scenario",
     "controllers": "control.registry",
     "ensemble": "experiments.ensemble",
+    "tune": "experiments.tune",
 }
 """Public name -> the module (under this package) that defines it."""
 
@@ -80,5 +83,6 @@ __all__ = [
     "register_controller",
     "simulate",
     "simulate_batch",
+    "tune",
     "write_recording",
 ]

@@ -44,11 +44,14 @@ __all__ = [
     "EXIT_TERMINATED",
     "Parser",
     "Terminated",
+    "add_params_arg",
     "check_folder",
     "check_outputs",
     "fmt",
+    "params_overlay",
     "progress",
     "run_guarded",
+    "scenario_overrides",
     "set_overrides",
     "to_json",
 ]
@@ -97,6 +100,72 @@ def set_overrides(items: Sequence[str] | None) -> dict[str, Any]:
         key, value = parse_set(item)
         out[key] = value
     return out
+
+
+def add_params_arg(parser: argparse.ArgumentParser) -> None:
+    """Add ``--params FILE`` (repeatable): TOML overlays applied before ``--set``."""
+    parser.add_argument(
+        "--params",
+        action="append",
+        metavar="FILE",
+        help="TOML overlay of scenario keys (e.g. from tune --params-out), applied after the "
+        "scenario file and before --set (repeatable; later files win)",
+    )
+
+
+def _flatten(table: Mapping[str, Any], prefix: str, out: dict[str, Any]) -> None:
+    for key, value in table.items():
+        dotted = f"{prefix}{key}"
+        if isinstance(value, Mapping) and value:
+            _flatten(value, f"{dotted}.", out)
+        else:
+            out[dotted] = value
+
+
+def params_overlay(path: str) -> dict[str, Any]:
+    """A ``--params`` file as dotted keys to values (tables flattened, arrays kept whole).
+
+    Raises:
+        InputError: the file cannot be read or is not TOML (naming the file).
+    """
+    import tomllib
+
+    try:
+        with open(path, "rb") as f:
+            raw = tomllib.load(f)
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"--params {path}: not valid TOML: {exc}") from None
+    except OSError as exc:
+        raise InputError(f"--params {path}: cannot read: {exc.strerror or exc}") from None
+    out: dict[str, Any] = {}
+    _flatten(raw, "", out)
+    return out
+
+
+def scenario_overrides(args: argparse.Namespace, refs: Sequence[str]) -> dict[str, Any]:
+    """The overrides of ``--params`` files then ``--set`` items, in that order.
+
+    Each ``--params`` file is checked on top of every scenario in ``refs`` as a scenario file
+    is (unknown keys, types, ranges), so an error names the file.
+
+    Raises:
+        InputError: a file that cannot be read, is not TOML, or that a scenario refuses.
+    """
+    from ..scenario import load_scenario
+
+    merged: dict[str, Any] = {}
+    sources = [params_overlay(p) for p in getattr(args, "params", None) or ()]
+    for path, overlay in zip(getattr(args, "params", None) or (), sources, strict=True):
+        for ref in refs:
+            try:
+                load_scenario(ref, overlay)
+            except InputError as exc:
+                raise InputError(f"--params {path}: {exc}") from None
+    for source in [*sources, set_overrides(getattr(args, "set", None))]:
+        for key, value in source.items():
+            merged.pop(key, None)  # later sources win and apply later
+            merged[key] = value
+    return merged
 
 
 @contextlib.contextmanager

@@ -16,7 +16,15 @@ from typing import Any
 
 from ..errors import InputError
 from ..experiments.engine import CHUNK
-from .common import EXIT_FAILED, EXIT_OK, check_outputs, progress, set_overrides, to_json
+from .common import (
+    EXIT_FAILED,
+    EXIT_OK,
+    add_params_arg,
+    check_outputs,
+    progress,
+    scenario_overrides,
+    to_json,
+)
 
 
 def _controllers(args: argparse.Namespace, suite: Any) -> list[str]:
@@ -67,7 +75,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
     if not refs:
         raise InputError("compare: expected at least one SCENARIO or --suite NAME")
     controllers = _controllers(args, suite)
-    overrides = {**(suite.overrides() if suite else {}), **set_overrides(args.set)}
+    overrides = {**(suite.overrides() if suite else {}), **scenario_overrides(args, refs)}
     scenarios = [load_scenario(ref, overrides) for ref in refs]  # every input checked first
     names = [s.name for s in scenarios]
     for i, name in enumerate(names):
@@ -175,6 +183,7 @@ def add_compare_parser(sub: Any) -> None:
         metavar="KEY=VALUE",
         help="override applied to every scenario (repeatable)",
     )
+    add_params_arg(p)
     p.add_argument("--workers", type=int, default=None, help="worker processes (default: cores)")
     p.add_argument(
         "--chunk",

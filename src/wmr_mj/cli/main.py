@@ -1,4 +1,4 @@
-"""The ``wmr-mj`` command: ``run``, ``compare``, ``sweep``, ``paper``, ``list``, ``view``.
+"""The ``wmr-mj`` command: ``run``, ``compare``, ``sweep``, ``tune``, ``paper``, ``list``, ``view``.
 
 Exit codes (see :mod:`wmr_mj.cli.common`): 0 success; 1 a run diverged or a gate failed; 2 bad
 input; 3 an internal error (a bug); 130 interrupted; 143 terminated.
@@ -36,6 +36,9 @@ def make_parser() -> argparse.ArgumentParser:
     from .sweep import add_sweep_parser
 
     add_sweep_parser(sub)
+    from .tune import add_tune_parser
+
+    add_tune_parser(sub)
     return parser
 
 
@@ -45,6 +48,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     def body() -> int:
         default_gl()  # before mujoco is imported: frames render headless too
         args = make_parser().parse_args(argv)
+        args.argv = list(sys.argv[1:] if argv is None else argv)  # for output headers
         return int(args.func(args))
 
     return run_guarded(body)

@@ -9,11 +9,12 @@ from ..errors import InputError
 from .common import (
     EXIT_FAILED,
     EXIT_OK,
+    add_params_arg,
     check_folder,
     check_outputs,
     fmt,
     progress,
-    set_overrides,
+    scenario_overrides,
     to_json,
 )
 from .watch import Watching, add_watch_args, camera_request, live_options, watching
@@ -38,7 +39,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     from ..control import registry
     from ..scenario import load_scenario, resolve
 
-    scenario = load_scenario(args.scenario, set_overrides(args.set))
+    scenario = load_scenario(args.scenario, scenario_overrides(args, [args.scenario]))
     if args.member:
         from ..experiments.ensemble import member
 
@@ -130,6 +131,7 @@ def add_run_parser(sub: Any) -> None:
         metavar="KEY=VALUE",
         help="override a scenario key, value in TOML syntax (repeatable)",
     )
+    add_params_arg(run)
     where = run.add_mutually_exclusive_group()
     where.add_argument(
         "--rrd",

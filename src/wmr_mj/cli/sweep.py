@@ -16,7 +16,15 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import InputError
-from .common import EXIT_OK, check_folder, check_outputs, progress, set_overrides, to_json
+from .common import (
+    EXIT_OK,
+    add_params_arg,
+    check_folder,
+    check_outputs,
+    progress,
+    scenario_overrides,
+    to_json,
+)
 
 DEFAULT_CONTROLLERS = ("paper", "paper_tc", "uncompensated")
 
@@ -59,7 +67,12 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         raise InputError(f"--baseline {args.baseline}: not one of --controllers")
     baseline = args.baseline or ("uncompensated" if "uncompensated" in controllers else None)
     plan = sweep.plan(
-        args.scenario, axes, controllers, args.members, set_overrides(args.set), args.chunk
+        args.scenario,
+        axes,
+        controllers,
+        args.members,
+        scenario_overrides(args, [args.scenario]),
+        args.chunk,
     )
     name = plan.members[0][0].name
     json_label = "--json" if args.json is not None else "--json (default under out/)"
@@ -122,6 +135,7 @@ def add_sweep_parser(sub: Any) -> None:
     p.add_argument(
         "--set", action="append", metavar="KEY=VALUE", help="override applied to every point"
     )
+    add_params_arg(p)
     p.add_argument(
         "--chunk",
         type=int,

@@ -13,7 +13,15 @@ import sys
 from typing import Any
 
 from ..errors import InputError
-from .common import EXIT_FAILED, EXIT_OK, check_outputs, fmt, set_overrides, to_json
+from .common import (
+    EXIT_FAILED,
+    EXIT_OK,
+    add_params_arg,
+    check_outputs,
+    fmt,
+    scenario_overrides,
+    to_json,
+)
 
 
 def cmd_view(args: argparse.Namespace) -> int:
@@ -22,7 +30,7 @@ def cmd_view(args: argparse.Namespace) -> int:
     from ..scenario import load_scenario, resolve
     from ..viz.viewer import ViewerObserver, check_display
 
-    scenario = load_scenario(args.scenario, set_overrides(args.set))
+    scenario = load_scenario(args.scenario, scenario_overrides(args, [args.scenario]))
     name = scenario.controller.kind if args.controller is None else args.controller
     registry.get(name)
     if scenario.plant.kind != "mujoco":
@@ -82,6 +90,7 @@ def add_view_parser(sub: Any) -> None:
         metavar="KEY=VALUE",
         help="override a scenario key, value in TOML syntax (repeatable)",
     )
+    add_params_arg(p)
     p.add_argument(
         "--speed",
         type=float,

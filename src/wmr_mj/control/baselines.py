@@ -22,7 +22,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar
 
 from .. import ops
 from ..errors import require
@@ -54,6 +54,16 @@ class KanayamaPIParams:
     kp: float = 2.0
     ki: float = 10.0
     i_limit: float = 0.0
+
+    TUNABLE: ClassVar[dict[str, str]] = {
+        "kx": "log:0.2:20",
+        "ky": "log:0.4:40",
+        "ktheta": "log:0.4:40",
+        "kp": "log:0.2:20",
+        "ki": "log:1:100",
+    }
+    """What ``wmr-mj tune`` searches by default: the kinematic and wheel-loop gains, a decade
+    either side of the defaults (``wmr_mj.experiments.space`` SPECs)."""
 
     def __post_init__(self) -> None:
         for key in ("kx", "ky", "ktheta", "kp", "ki", "i_limit"):

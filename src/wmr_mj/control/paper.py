@@ -37,7 +37,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any, Protocol
+from typing import Any, ClassVar, Protocol
 
 from .. import ops
 from ..errors import require
@@ -121,6 +121,18 @@ class PaperParams:
     switching: str = "sat"
     boundary_layer: float = 0.05
 
+    TUNABLE: ClassVar[dict[str, str]] = {
+        "kx": "log:0.5:50",
+        "ky": "log:0.5:50",
+        "k1": "log:0.5:50",
+        "k2": "0:20",
+        "gamma": "log:0.01:10",
+        "l1": "log:3:300",
+        "l2": "log:3:300",
+    }
+    """What ``wmr-mj tune`` searches by default: the gains of (15), (20), (22) and (23), a
+    decade either side of the defaults (``wmr_mj.experiments.space`` SPECs)."""
+
     def __post_init__(self) -> None:
         for key in ("kx", "ky", "k1", "l1", "l2", "m_hat0_rel", "I_hat0_rel"):
             value = getattr(self, key)
@@ -197,6 +209,11 @@ class NoDobParams(PaperParams):
     """``paper`` without the disturbance observer."""
 
     use_observer: bool = False
+
+    TUNABLE: ClassVar[dict[str, str]] = {
+        k: v for k, v in PaperParams.TUNABLE.items() if k not in ("l1", "l2")
+    }
+    """The paper's gains without the observer's (it does not run)."""
 
 
 class SlipFeedback(Protocol):

@@ -36,6 +36,15 @@ class ControllerSpec:
     params_cls: type
     factory: Factory
 
+    @property
+    def tunable(self) -> dict[str, str]:
+        """The parameters ``wmr-mj tune`` searches by default: name -> SPEC.
+
+        Declared as a ``TUNABLE`` class attribute of :attr:`params_cls` (SPECs as in
+        :mod:`wmr_mj.experiments.space`); empty when it declares none.
+        """
+        return dict(getattr(self.params_cls, "TUNABLE", None) or {})
+
 
 _REGISTRY: dict[str, ControllerSpec] = {}
 

@@ -69,7 +69,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar
 
 from .. import ops
 from ..errors import require
@@ -114,6 +114,19 @@ class PaperTCParams(PaperParams):
     cap_min: float = 0.1
     skid_lowers_cap: bool = False
     traction_floor: bool = True
+
+    TUNABLE: ClassVar[dict[str, str]] = {
+        **PaperParams.TUNABLE,
+        "slip_rate_limit": "log:2.5:250",
+        "spin_threshold": "0.05:0.5",
+        "skid_threshold": "log:0.01:0.25",
+        "blend_rate": "log:0.05:5",
+        "hold_time": "0:1",
+        "backoff": "0.3:1",
+        "cap_recovery": "log:0.5:50",
+    }
+    """What ``wmr-mj tune`` searches by default: the paper's gains and the safeguards'
+    thresholds, rates and cap (``wmr_mj.experiments.space`` SPECs)."""
 
     def __post_init__(self) -> None:
         super().__post_init__()

@@ -1,0 +1,202 @@
+"""``wmr-mj tune``: a seeded Optuna study of one controller, judged on held-out members.
+
+Everything is checked before the first run: the scenarios with ``--params`` and ``--set``,
+every bound of the space in every scenario, the outputs, the plots extra, the storage and
+the Dask scheduler. The study lives in Optuna's storage (``--storage``; by default
+``STEM.optuna.db`` beside the first of ``--json``, ``--report``, ``--params-out``), so
+``--resume`` continues it and Ctrl-C leaves it consistent (exit 130). Exit 0 when the study
+has a feasible best trial, 1 when no trial is feasible. The library is
+:mod:`wmr_mj.experiments.tune`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import shlex
+import sys
+from pathlib import Path
+from typing import Any
+
+from ..errors import InputError
+from ..experiments.engine import CHUNK
+from .common import (
+    EXIT_FAILED,
+    EXIT_OK,
+    add_params_arg,
+    check_folder,
+    check_outputs,
+    fmt,
+    progress,
+    scenario_overrides,
+    to_json,
+)
+
+
+def _engine(args: argparse.Namespace) -> Any:
+    """The engine the flags name; a Dask scheduler is reached here, before any run."""
+    from ..experiments.dask_engine import ENV_SCHEDULER, DaskEngine
+    from ..experiments.engine import LocalEngine
+
+    address = args.scheduler or os.environ.get(ENV_SCHEDULER) or None
+    if address is None:
+        return LocalEngine(args.workers)
+    if args.workers is not None:
+        raise InputError(
+            f"--workers: goes with the local engine; the Dask cluster at {address} has its own"
+        )
+    return DaskEngine(address)
+
+
+def _storage(args: argparse.Namespace, outputs: list[Path | None]) -> str | None:
+    if args.storage is not None:
+        if "://" not in args.storage:
+            raise InputError(
+                f"--storage {args.storage!r}: expected an Optuna storage URL like "
+                "sqlite:///study.db"
+            )
+        return str(args.storage)
+    first = next((p for p in outputs if p is not None), None)
+    if first is None:
+        return None
+    return f"sqlite:///{first.with_name(first.stem + '.optuna.db')}"
+
+
+def cmd_tune(args: argparse.Namespace) -> int:
+    """``wmr-mj tune``: run the study, print the best and the held-out line, write outputs."""
+    from .. import __version__
+    from ..atomic import write_text
+    from ..experiments import tune_report
+    from ..experiments.tune import tune
+    from ..scenario import resolve
+
+    refs = list(args.scenarios)
+    if not refs:
+        raise InputError("tune: expected at least one SCENARIO")
+    overrides = scenario_overrides(args, refs)
+    plots: list[Path] = []
+    if args.plots is not None:
+        from ..experiments.plots import require_matplotlib
+
+        require_matplotlib("--plots")
+        folder = check_folder("--plots", args.plots)
+        plots = [folder / "history.png", folder / "importances.png"]
+    inputs = [resolve(r)[0] for r in refs] + [Path(p) for p in args.params or ()]
+    json_path, report, params_out, *_ = check_outputs(
+        [
+            ("--json", args.json),
+            ("--report", args.report),
+            ("--params-out", args.params_out),
+            *[("--plots", p) for p in plots],
+        ],
+        inputs,
+    )
+    storage = _storage(args, [json_path, report, params_out])
+    engine = _engine(args)
+    try:
+        with progress("tune") as bar:
+            result = tune(
+                refs,
+                args.controller,
+                space=args.space,
+                trials=args.trials,
+                members=args.members,
+                sampler=args.sampler,
+                seed=args.seed,
+                objective=args.objective,
+                overrides=overrides,
+                engine=engine,
+                storage=storage,
+                resume=args.resume,
+                judge_members=args.judge_members,
+                generation=args.generation,
+                chunk=args.chunk,
+                progress=bar,
+            )
+    finally:
+        close = getattr(engine, "close", None)
+        if close is not None:
+            close()
+    data = result.json
+    best = data["best"]
+    feasible = sum(t["feasible"] for t in data["trials"])
+    print(f"{args.controller}: {len(data['trials'])} trials, {feasible} feasible")
+    if best is not None:
+        print(f"best: trial {best['number']}, objective {fmt(best['objective'])}")
+        for key, value in best["params"].items():
+            print(f"  {key} = {fmt(value)}")
+    print(result.held_out_line)
+    if json_path is not None:
+        write_text(json_path, to_json(data))
+    if report is not None:
+        write_text(report, tune_report.markdown(data))
+    if params_out is not None:
+        if best is None:
+            print("tune: no feasible trial; --params-out not written", file=sys.stderr)
+        else:
+            command = shlex.join(["wmr-mj", *getattr(args, "argv", sys.argv[1:])])
+            write_text(params_out, tune_report.overlay(data, command, __version__))
+    if plots:
+        tune_report.plots(result.study, plots[0].parent)
+    return EXIT_OK if best is not None else EXIT_FAILED
+
+
+def add_tune_parser(sub: Any) -> None:
+    """Add the ``tune`` subcommand to the CLI's subparsers."""
+    from ..experiments.tune import GENERATION, JUDGE_MEMBERS, SAMPLERS
+
+    p = sub.add_parser(
+        "tune", help="tune a controller's parameters on training members; judge on held-out"
+    )
+    p.add_argument("scenarios", nargs="*", metavar="SCENARIO", help="training scenarios")
+    p.add_argument("--controller", required=True, help="the controller tuned")
+    p.add_argument(
+        "--space",
+        action="append",
+        metavar="KEY=SPEC",
+        help="a tuned key and its range: LOW:HIGH, log:LOW:HIGH, int:LOW:HIGH or A,B,C "
+        "(repeatable; default: the controller's declared space)",
+    )
+    p.add_argument("--trials", type=int, default=64, help="trials in the study (default: 64)")
+    p.add_argument("--members", type=int, default=8, help="tuning members a scenario (default: 8)")
+    p.add_argument(
+        "--judge-members",
+        type=int,
+        default=JUDGE_MEMBERS,
+        help=f"held-out judging members a scenario (default: {JUDGE_MEMBERS}; 0: no judging)",
+    )
+    p.add_argument("--sampler", choices=SAMPLERS, default="tpe", help="Optuna sampler")
+    p.add_argument("--seed", type=int, default=0, help="the sampler's seed (default: 0)")
+    p.add_argument(
+        "--objective",
+        default="rms_position_error_m",
+        help="metric minimised, normalised by the loaded parameters' (default: %(default)s)",
+    )
+    p.add_argument(
+        "--generation",
+        type=int,
+        default=GENERATION,
+        help=f"trials asked and run at once (default: {GENERATION}); never the workers'",
+    )
+    p.add_argument("--workers", type=int, default=None, help="worker processes (default: cores)")
+    p.add_argument("--scheduler", help="a Dask scheduler, tcp://HOST:PORT (extra: cluster)")
+    p.add_argument(
+        "--chunk", type=int, default=CHUNK, help=f"members a unit of work (default: {CHUNK})"
+    )
+    p.add_argument(
+        "--storage",
+        help="Optuna storage URL (default: sqlite beside the first output; else in memory)",
+    )
+    p.add_argument("--resume", action="store_true", help="continue the study in the storage")
+    p.add_argument("--json", help="the study JSON")
+    p.add_argument("--report", help="markdown report")
+    p.add_argument("--plots", help="folder for history.png and importances.png (extra: plots)")
+    p.add_argument("--params-out", help="TOML overlay of the best parameters (for --params)")
+    p.add_argument(
+        "--set",
+        action="append",
+        metavar="KEY=VALUE",
+        help="override applied to every scenario (repeatable)",
+    )
+    add_params_arg(p)
+    p.set_defaults(func=cmd_tune)

@@ -1,0 +1,513 @@
+"""Tuning: a seeded Optuna study over a controller's parameters, judged on members it never saw.
+
+**Members.** Tuning member ``j`` of a scenario is its ensemble member
+``TUNING_OFFSET + j`` (:func:`tuning_members`): member ``k``'s draws depend on the scenario's
+seed and ``k`` alone, and every ensemble ``compare``, a suite or a sweep judges on has members
+``0 .. n-1`` with ``n <= MAX_MEMBERS < TUNING_OFFSET``, so no judging member (the nominal
+member 0 included) is ever a tuning member. ``wmr-mj run SCENARIO --member 1000003``
+rebuilds tuning member 3.
+
+**Objective.** Per training scenario, the mean of the objective metric over its tuning
+members, divided by the same mean of the controller with its parameters as loaded (the
+scenario's, after ``--params`` and ``--set``: the *baseline*) on the same members; then the
+mean over the scenarios. 1.0 is the loaded parameters; lower is better. A trial with a
+diverged member, or a non-finite objective on one, is infeasible: with TPE it is told to
+Optuna with its value and a violated constraint (``Trial.set_constraint``), so TPE ranks it
+behind every feasible trial; CMA-ES and random search have no constraints, so there it is
+told as FAILED (CMA-ES then learns nothing from it). A combination of values the scenario
+checks refuse (each bound alone was checked first) is told as FAILED too. Neither is ever
+the best trial.
+
+**Generations.** Trials are asked :data:`GENERATION` at a time, their members run as one
+job on an engine (batches of one scenario's members across the generation's trials), then
+told in trial order. The sampler is reseeded each generation from ``(seed, generation)``,
+so a study depends on its command alone: not on the workers, the engine, or an interruption
+(``resume``: the asked trials of an interrupted generation stay RUNNING with their
+parameters and are run and told on resume; a generation cut short while being asked is
+marked FAILED and asked again).
+
+**Judging.** After the search the best parameters and the loaded ones run on the judging
+members (``compare``'s ensemble, members ``0 .. judge_members-1``) and are compared with the
+paired statistics of :mod:`.results` (``held_out``: a compare JSON of controllers
+``"tuned"`` and ``"default"``).
+"""
+
+from __future__ import annotations
+
+import time
+import warnings
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ..errors import InputError
+from ..scenario import Scenario
+from .engine import CHUNK, Engine, LocalEngine, check_memory, chunks
+from .ensemble import MAX_MEMBERS, ensemble, member
+from .results import SUMMARY_METRICS, Chunk, compare_results, simulate_chunk
+from .space import Dimension, check_space, parse_space
+from .tune_report import held_out_line
+
+TUNING_OFFSET = 1_000_000
+"""Index of a scenario's first tuning member (above any judging ensemble's members)."""
+GENERATION = 8
+"""Trials asked at once (one engine job); fixed by the command, never by the workers."""
+SAMPLERS = ("tpe", "cmaes", "random")
+"""Optuna samplers ``--sampler`` can name."""
+JUDGE_MEMBERS = 16
+"""Judging members a scenario by default (the ``ci`` suite's ensemble)."""
+
+assert TUNING_OFFSET > MAX_MEMBERS
+
+
+def tuning_members(scenario: Scenario, members: int) -> list[Scenario]:
+    """The tuning members of ``scenario``: its members ``TUNING_OFFSET + j``, ``j < members``."""
+    return [member(scenario, TUNING_OFFSET + j) for j in range(members)]
+
+
+@dataclass
+class TuneResult:
+    """What :func:`tune` returns.
+
+    Attributes:
+        json: the study JSON of ``docs/design.md``.
+        study: the Optuna study (for plots).
+        best_params: the best trial's tuned keys -> values (empty if no trial is feasible).
+        held_out_line: one line: whether tuning helped on the judging members.
+    """
+
+    json: dict[str, Any]
+    study: Any
+    best_params: dict[str, Any]
+    held_out_line: str
+
+
+def _sampler(kind: str, seed: int, generation: int, x0: Mapping[str, Any], size: int) -> Any:
+    import optuna
+
+    s = int(np.random.SeedSequence([seed, generation]).generate_state(1)[0])
+    if kind == "tpe":
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+            return optuna.samplers.TPESampler(
+                seed=s,
+                n_startup_trials=size,
+                multivariate=True,
+            )
+    if kind == "cmaes":
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+            return optuna.samplers.CmaEsSampler(
+                seed=s,
+                x0=dict(x0) or None,
+                popsize=size,
+                n_startup_trials=0,
+                independent_sampler=optuna.samplers.RandomSampler(seed=s),
+                warn_independent_sampling=False,
+            )
+    return optuna.samplers.RandomSampler(seed=s)
+
+
+def _run(
+    scenarios: Sequence[Scenario],
+    controller: str,
+    engine: Engine,
+    chunk: int,
+    tick: Callable[[int], None],
+) -> list[dict[str, Any]]:
+    """Every scenario's metrics, run in fixed chunks of consecutive scenarios."""
+    jobs = [
+        Chunk(scenarios=tuple(scenarios[i] for i in part), controller=controller)
+        for part in chunks(len(scenarios), chunk)
+    ]
+    check_memory([j.scenarios for j in jobs], engine)
+    done = engine.map(simulate_chunk, jobs, lambda i, _r: tick(len(jobs[i].scenarios)))
+    return [dict(m.metrics) for part in done for m in part]
+
+
+def _means(metrics: Sequence[Mapping[str, Any]], objective: str) -> tuple[float, int]:
+    """Mean of ``objective`` over members and the number of infeasible members."""
+    values = np.array([float(m[objective]) for m in metrics])
+    bad = int(sum(bool(m["diverged"]) for m in metrics) + np.count_nonzero(~np.isfinite(values)))
+    finite = values[np.isfinite(values)]
+    return (float(np.mean(finite)) if finite.size else float("nan")), bad
+
+
+def _current(scenario: Scenario, dim: Dimension) -> Any:
+    """The loaded value of a controller parameter, or None for other keys."""
+    parts = dim.key.split(".")
+    if len(parts) == 3 and parts[0] == "controller":
+        return getattr(scenario.controller.params[parts[1]], parts[2], None)
+    return None
+
+
+def _x0(scenario: Scenario, dims: Sequence[Dimension]) -> dict[str, Any]:
+    """CMA-ES's start: the loaded values clipped into the space (empty if one is unknown)."""
+    x0: dict[str, Any] = {}
+    for d in dims:
+        value = _current(scenario, d)
+        if d.kind == "choice" or not isinstance(value, int | float) or isinstance(value, bool):
+            return {}
+        x0[d.key] = min(max(value, d.low), d.high)  # type: ignore[type-var]
+    return x0
+
+
+def _settings(**kw: Any) -> dict[str, Any]:
+    return {k: (list(v) if isinstance(v, tuple) else v) for k, v in kw.items()}
+
+
+def tune(
+    scenarios: Sequence[str],
+    controller: str,
+    *,
+    space: Sequence[str] | Mapping[str, str] | None = None,
+    trials: int = 64,
+    members: int = 8,
+    sampler: str = "tpe",
+    seed: int = 0,
+    objective: str = "rms_position_error_m",
+    overrides: Mapping[str, Any] | None = None,
+    engine: Engine | None = None,
+    storage: str | None = None,
+    resume: bool = False,
+    judge_members: int = JUDGE_MEMBERS,
+    generation: int = GENERATION,
+    chunk: int = CHUNK,
+    progress: Callable[[float], None] | None = None,
+) -> TuneResult:
+    """Tune ``controller`` on the tuning members of ``scenarios``; judge on the held-out ones.
+
+    Args:
+        scenarios: training scenarios (paths or bundled names), each with its own name.
+        controller: the registered controller tuned.
+        space: ``["KEY=SPEC", ...]`` or ``{KEY: SPEC}`` (:mod:`.space`); None: the
+            controller's declared ``TUNABLE`` space.
+        trials: trials in the study (with ``resume``: in all, those already told included).
+        members: tuning members a scenario.
+        sampler: ``"tpe"``, ``"cmaes"`` or ``"random"``.
+        seed: the sampler's seed.
+        objective: the metric minimised (one of the summarised metrics).
+        overrides: dotted keys applied to every scenario first (``--params``, ``--set``).
+        engine: where the members run (default: :class:`LocalEngine` on every core).
+        storage: an Optuna storage URL (``sqlite:///study.db``); None: in memory.
+        resume: continue the study stored under the same name (same settings) in ``storage``.
+        judge_members: judging members a scenario (0: no judging).
+        generation: trials asked and run at once.
+        chunk: members a unit of work.
+        progress: called with the fraction done (0..1).
+
+    Returns:
+        The :class:`TuneResult`.
+
+    Raises:
+        InputError: bad input of any kind, found before anything runs.
+    """
+    import optuna
+
+    from ..scenario import load_scenario
+
+    start = time.perf_counter()
+    overrides = dict(overrides or {})
+    if sampler not in SAMPLERS:
+        raise InputError(f"--sampler {sampler!r}: expected one of: {', '.join(SAMPLERS)}")
+    if objective not in SUMMARY_METRICS:
+        raise InputError(
+            f"--objective {objective!r}: expected one of: {', '.join(SUMMARY_METRICS)}"
+        )
+    for flag, value, least in (
+        ("--trials", trials, 1),
+        ("--members", members, 1),
+        ("--judge-members", judge_members, 0),
+        ("--generation", generation, 1),
+        ("--seed", seed, 0),
+    ):
+        if isinstance(value, bool) or not isinstance(value, int) or value < least:
+            raise InputError(f"{flag}: expected an integer >= {least}, got {value!r}")
+    if members > MAX_MEMBERS or judge_members > MAX_MEMBERS:
+        raise InputError(f"--members: expected at most {MAX_MEMBERS}")
+    if not scenarios:
+        raise InputError("tune: expected at least one SCENARIO")
+    dims = parse_space(space, controller)
+    base = [load_scenario(ref, overrides) for ref in scenarios]
+    names = [s.name for s in base]
+    for i, name in enumerate(names):
+        if name in names[:i]:
+            raise InputError(f"{scenarios[i]}: name {name!r} is also the name of another SCENARIO")
+    check_space(dims, scenarios, overrides)
+    if resume and storage is None:
+        raise InputError("--resume: needs --storage (or an output beside which the study lives)")
+    engine = engine or LocalEngine()
+    settings = _settings(
+        controller=controller,
+        scenarios=list(scenarios),
+        space={d.key: d.spec for d in dims},
+        members=members,
+        sampler=sampler,
+        seed=seed,
+        objective=objective,
+        overrides={k: repr(v) for k, v in overrides.items()},
+        generation=generation,
+    )
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    study_name = f"{controller}@{'+'.join(names)}"
+    study = _open(storage, study_name, resume, settings)
+    distributions = {d.key: d.distribution() for d in dims}
+    x0 = _x0(base[0], dims)
+
+    told = [
+        t
+        for t in study.get_trials(deepcopy=False)
+        if "index" in t.user_attrs and t.state.is_finished()
+    ]
+    left = max(0, trials - len(told))
+    total = (0 if "baseline" in study.user_attrs else len(base) * members) + left * len(
+        base
+    ) * members
+    total += 2 * judge_members * len(base)
+    finished = 0
+
+    def tick(n: int) -> None:
+        nonlocal finished
+        finished += n
+        if progress is not None:
+            progress(finished / max(total, 1))
+
+    train = [tuning_members(s, members) for s in base]
+    if "baseline" not in study.user_attrs:
+        runs = _run([m for group in train for m in group], controller, engine, chunk, tick)
+        baseline = {}
+        for j, name in enumerate(names):
+            mean, bad = _means(runs[j * members : (j + 1) * members], objective)
+            baseline[name] = {"mean": mean, "infeasible_members": bad}
+        study.set_user_attr("baseline", baseline)
+    baseline = study.user_attrs["baseline"]
+    for name in names:
+        if not (np.isfinite(baseline[name]["mean"]) and baseline[name]["mean"] > 0):
+            raise InputError(
+                f"{name}: {objective} of {controller} as loaded is {baseline[name]['mean']!r} on "
+                "the tuning members; the objective is normalised by it, so expected a number > 0"
+            )
+
+    def evaluate(batch: list[Any]) -> None:
+        jobs: list[Scenario] = []
+        slots: list[tuple[int, int]] = []
+        refused: dict[int, str] = {}
+        loaded: dict[int, list[Scenario]] = {}
+        for i, trial in enumerate(batch):
+            try:
+                loaded[i] = [load_scenario(ref, {**overrides, **trial.params}) for ref in scenarios]
+            except InputError as exc:
+                refused[i] = str(exc)
+        for j in range(len(base)):
+            for i in loaded:
+                jobs.extend(tuning_members(loaded[i][j], members))
+                slots.extend([(i, j)] * members)
+        tick(len(refused) * len(base) * members)
+        runs = _run(jobs, controller, engine, chunk, tick)
+        per: dict[tuple[int, int], list[dict[str, Any]]] = {}
+        for slot, m in zip(slots, runs, strict=True):
+            per.setdefault(slot, []).append(m)
+        for i, trial in enumerate(batch):
+            _tell(study, trial, sampler, names, baseline, objective, per, i, refused.get(i))
+
+    while True:
+        pending = [t for t in study.get_trials(deepcopy=False) if t.state.name == "RUNNING"]
+        done = [
+            t
+            for t in study.get_trials(deepcopy=False)
+            if "index" in t.user_attrs and t.state.is_finished()
+        ]
+        if pending:
+            g = pending[0].user_attrs["generation"]
+            asked = [
+                t for t in study.get_trials(deepcopy=False) if t.user_attrs.get("generation") == g
+            ]
+            if len(asked) < pending[0].user_attrs["generation_size"]:  # cut short while asked
+                for t in pending:
+                    optuna.trial.Trial(study, t._trial_id).set_user_attr("discarded", True)
+                    study.tell(t.number, state=optuna.trial.TrialState.FAIL)
+                continue
+            evaluate([optuna.trial.Trial(study, t._trial_id) for t in pending])
+            continue
+        if len(done) >= trials:
+            break
+        g = max((t.user_attrs["generation"] for t in done), default=-1) + 1
+        size = min(generation, trials - len(done))
+        study.sampler = _sampler(sampler, seed, g, x0, generation)
+        batch = []
+        try:
+            for i in range(size):
+                trial = study.ask(distributions)
+                trial.set_user_attr("generation", g)
+                trial.set_user_attr("generation_size", size)
+                trial.set_user_attr("index", len(done) + i)
+                batch.append(trial)
+        except BaseException:
+            for trial in batch:  # a generation cut short while asked is asked again
+                trial.set_user_attr("discarded", True)
+                study.tell(trial, state=optuna.trial.TrialState.FAIL)
+            raise
+        evaluate(batch)
+    return _finish(
+        study,
+        scenarios,
+        base,
+        dims,
+        controller,
+        overrides,
+        settings,
+        engine,
+        chunk,
+        judge_members,
+        tick,
+        start,
+    )
+
+
+def _told(study: Any) -> list[Any]:
+    """The study's finished trials that count (not those of a generation asked again)."""
+    trials = study.get_trials(deepcopy=False)
+    return [t for t in trials if t.state.is_finished() and not t.user_attrs.get("discarded")]
+
+
+def _open(storage: str | None, name: str, resume: bool, settings: dict[str, Any]) -> Any:
+    import optuna
+
+    try:
+        existing = (
+            [s.study_name for s in optuna.get_all_study_summaries(storage)] if storage else []
+        )
+    except Exception as exc:  # an unreachable or malformed storage URL
+        raise InputError(f"--storage {storage}: cannot open ({str(exc).splitlines()[0]})") from None
+    if name in existing and not resume:
+        raise InputError(
+            f"--storage {storage}: holds study {name!r} already; expected --resume to continue "
+            "it, or another --storage"
+        )
+    study = optuna.create_study(
+        storage=storage, study_name=name, direction="minimize", load_if_exists=True
+    )
+    stored = study.user_attrs.get("settings")
+    if stored is None:
+        study.set_user_attr("settings", settings)
+    elif stored != settings:
+        diff = sorted(k for k in settings if stored.get(k) != settings[k])
+        raise InputError(
+            f"--resume: the study {name!r} in {storage} was made with other settings "
+            f"({', '.join(diff)} differ); expected the same command"
+        )
+    return study
+
+
+def _tell(
+    study: Any,
+    trial: Any,
+    sampler: str,
+    names: Sequence[str],
+    baseline: Mapping[str, Any],
+    objective: str,
+    per: Mapping[tuple[int, int], list[dict[str, Any]]],
+    i: int,
+    refused: str | None,
+) -> None:
+    from optuna.trial import TrialState
+
+    if refused is not None:
+        trial.set_user_attr("refused", refused)
+        study.tell(trial.number, state=TrialState.FAIL)
+        return
+    ratios, bad = {}, 0
+    for j, name in enumerate(names):
+        mean, b = _means(per[(i, j)], objective)
+        ratios[name] = mean / baseline[name]["mean"]
+        bad += b
+    value = float(np.mean(list(ratios.values())))
+    trial.set_user_attr("ratios", ratios)
+    trial.set_user_attr("infeasible_members", bad)
+    trial.set_constraint("infeasible_members", float(bad))  # <= 0: feasible
+    if not np.isfinite(value):
+        study.tell(trial.number, state=TrialState.FAIL)
+    elif bad and sampler != "tpe":
+        trial.set_user_attr("objective", value)
+        study.tell(trial.number, state=TrialState.FAIL)
+    else:
+        study.tell(trial.number, value)
+
+
+def _finish(
+    study: Any,
+    refs: Sequence[str],
+    base: Sequence[Scenario],
+    dims: Sequence[Dimension],
+    controller: str,
+    overrides: Mapping[str, Any],
+    settings: Mapping[str, Any],
+    engine: Engine,
+    chunk: int,
+    judge_members: int,
+    tick: Callable[[int], None],
+    start: float,
+) -> TuneResult:
+    """The study JSON, the best trial, and the judging of the best against the loaded."""
+    from optuna.trial import TrialState
+
+    from ..scenario import load_scenario
+
+    objective = settings["objective"]
+    told = sorted(_told(study), key=lambda t: t.user_attrs["index"])
+    rows = []
+    for t in told:
+        attrs = t.user_attrs
+        complete = t.state == TrialState.COMPLETE
+        row = {
+            "number": attrs["index"],
+            "params": {d.key: t.params[d.key] for d in dims if d.key in t.params},
+            "objective": t.value if complete else attrs.get("objective"),
+            "feasible": complete and attrs.get("infeasible_members", 0) == 0,
+            "infeasible_members": attrs.get("infeasible_members"),
+            "ratios": attrs.get("ratios"),
+        }
+        if "refused" in attrs:
+            row["refused"] = attrs["refused"]
+        rows.append(row)
+    feasible = [r for r in rows if r["feasible"]]
+    best = min(feasible, key=lambda r: (r["objective"], r["number"])) if feasible else None
+    held_out, line = None, "held out: no feasible trial, nothing to judge"
+    if best is not None and judge_members:
+        names = [s.name for s in base]
+        tuned = [load_scenario(ref, {**overrides, **best["params"]}) for ref in refs]
+        groups = [ensemble(s, judge_members) for s in [*tuned, *base]]
+        runs = _run([m for g in groups for m in g], controller, engine, chunk, tick)
+        n, k = judge_members, len(names)
+        metrics = {
+            name: {
+                "tuned": runs[j * n : (j + 1) * n],
+                "default": runs[(k + j) * n : (k + j + 1) * n],
+            }
+            for j, name in enumerate(names)
+        }
+        held_out = compare_results(metrics)
+        line = held_out_line(held_out, objective)
+    elif best is not None:
+        line = "held out: not judged (--judge-members 0)"
+    data = {
+        "controller": controller,
+        "scenarios": list(refs),
+        "objective": objective,
+        "space": {d.key: d.spec for d in dims},
+        "sampler": settings["sampler"],
+        "seed": settings["seed"],
+        "members": settings["members"],
+        "judge_members": judge_members,
+        "generation": settings["generation"],
+        "tuning_members": [TUNING_OFFSET, TUNING_OFFSET + settings["members"] - 1],
+        "baseline": study.user_attrs["baseline"],
+        "trials": rows,
+        "best": None if best is None else {k: best[k] for k in ("number", "params", "objective")},
+        "held_out_line": line,
+        "held_out": held_out,
+        "wall_s": time.perf_counter() - start,
+    }
+    return TuneResult(data, study, dict(best["params"]) if best else {}, line)
