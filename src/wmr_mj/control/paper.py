@@ -127,8 +127,8 @@ class PaperParams:
         "k1": "log:0.5:50",
         "k2": "0:20",
         "gamma": "log:0.01:10",
-        "l1": "log:3:300",
-        "l2": "log:3:300",
+        "l1": "log:3:250",
+        "l2": "log:3:250",
     }
     """What ``wmr-mj tune`` searches by default: the gains of (15), (20), (22) and (23), a
     decade either side of the defaults (``wmr_mj.experiments.space`` SPECs)."""

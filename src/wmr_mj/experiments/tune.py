@@ -35,7 +35,6 @@ paired statistics of :mod:`.results` (``held_out``: a compare JSON of controller
 from __future__ import annotations
 
 import time
-import warnings
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -44,18 +43,18 @@ import numpy as np
 
 from ..errors import InputError
 from ..scenario import Scenario
+from . import study as study_mod
 from .engine import CHUNK, Engine, LocalEngine, check_memory, chunks
 from .ensemble import MAX_MEMBERS, ensemble, member
 from .results import SUMMARY_METRICS, Chunk, compare_results, simulate_chunk
 from .space import Dimension, check_space, parse_space
+from .study import SAMPLERS
 from .tune_report import held_out_line
 
 TUNING_OFFSET = 1_000_000
 """Index of a scenario's first tuning member (above any judging ensemble's members)."""
 GENERATION = 8
 """Trials asked at once (one engine job); fixed by the command, never by the workers."""
-SAMPLERS = ("tpe", "cmaes", "random")
-"""Optuna samplers ``--sampler`` can name."""
 JUDGE_MEMBERS = 16
 """Judging members a scenario by default (the ``ci`` suite's ensemble)."""
 
@@ -84,32 +83,6 @@ class TuneResult:
     held_out_line: str
 
 
-def _sampler(kind: str, seed: int, generation: int, x0: Mapping[str, Any], size: int) -> Any:
-    import optuna
-
-    s = int(np.random.SeedSequence([seed, generation]).generate_state(1)[0])
-    if kind == "tpe":
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
-            return optuna.samplers.TPESampler(
-                seed=s,
-                n_startup_trials=size,
-                multivariate=True,
-            )
-    if kind == "cmaes":
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
-            return optuna.samplers.CmaEsSampler(
-                seed=s,
-                x0=dict(x0) or None,
-                popsize=size,
-                n_startup_trials=0,
-                independent_sampler=optuna.samplers.RandomSampler(seed=s),
-                warn_independent_sampling=False,
-            )
-    return optuna.samplers.RandomSampler(seed=s)
-
-
 def _run(
     scenarios: Sequence[Scenario],
     controller: str,
@@ -125,14 +98,6 @@ def _run(
     check_memory([j.scenarios for j in jobs], engine)
     done = engine.map(simulate_chunk, jobs, lambda i, _r: tick(len(jobs[i].scenarios)))
     return [dict(m.metrics) for part in done for m in part]
-
-
-def _means(metrics: Sequence[Mapping[str, Any]], objective: str) -> tuple[float, int]:
-    """Mean of ``objective`` over members and the number of infeasible members."""
-    values = np.array([float(m[objective]) for m in metrics])
-    bad = int(sum(bool(m["diverged"]) for m in metrics) + np.count_nonzero(~np.isfinite(values)))
-    finite = values[np.isfinite(values)]
-    return (float(np.mean(finite)) if finite.size else float("nan")), bad
 
 
 def _current(scenario: Scenario, dim: Dimension) -> Any:
@@ -152,10 +117,6 @@ def _x0(scenario: Scenario, dims: Sequence[Dimension]) -> dict[str, Any]:
             return {}
         x0[d.key] = min(max(value, d.low), d.high)  # type: ignore[type-var]
     return x0
-
-
-def _settings(**kw: Any) -> dict[str, Any]:
-    return {k: (list(v) if isinstance(v, tuple) else v) for k, v in kw.items()}
 
 
 def tune(
@@ -204,12 +165,137 @@ def tune(
     Raises:
         InputError: bad input of any kind, found before anything runs.
     """
-    import optuna
-
     from ..scenario import load_scenario
 
     start = time.perf_counter()
     overrides = dict(overrides or {})
+    _check_args(sampler, objective, trials, members, judge_members, generation, seed)
+    if not scenarios:
+        raise InputError("tune: expected at least one SCENARIO")
+    dims = parse_space(space, controller)
+    base = [load_scenario(ref, overrides) for ref in scenarios]
+    names = [s.name for s in base]
+    for i, name in enumerate(names):
+        if name in names[:i]:
+            raise InputError(f"{scenarios[i]}: name {name!r} is also the name of another SCENARIO")
+    check_space(dims, scenarios, overrides)
+    if resume and storage is None:
+        raise InputError("--resume: needs --storage (or an output beside which the study lives)")
+    engine = engine or LocalEngine()
+    settings = {
+        "controller": controller,
+        "scenarios": list(scenarios),
+        "space": {d.key: d.spec for d in dims},
+        "members": members,
+        "sampler": sampler,
+        "seed": seed,
+        "objective": objective,
+        "overrides": {k: repr(v) for k, v in overrides.items()},
+        "generation": generation,
+    }
+    st = study_mod.open_study(storage, f"{controller}@{'+'.join(names)}", resume, settings)
+    distributions = {d.key: d.distribution() for d in dims}
+    x0 = _x0(base[0], dims)
+    trial_runs = len(base) * members
+    left = max(0, trials - len(study_mod.told(st)))
+    total = trial_runs * (left + ("baseline" not in st.user_attrs)) + 2 * judge_members * len(base)
+    finished = 0
+
+    def tick(n: int) -> None:
+        nonlocal finished
+        finished += n
+        if progress is not None:
+            progress(finished / max(total, 1))
+
+    if "baseline" not in st.user_attrs:
+        group = [m for s in base for m in tuning_members(s, members)]
+        runs = _run(group, controller, engine, chunk, tick)
+        baseline = {}
+        for j, name in enumerate(names):
+            mean, bad = study_mod.means(runs[j * members : (j + 1) * members], objective)
+            baseline[name] = {"mean": mean, "infeasible_members": bad}
+        st.set_user_attr("baseline", baseline)
+    baseline = st.user_attrs["baseline"]
+    for name in names:
+        if not (np.isfinite(baseline[name]["mean"]) and baseline[name]["mean"] > 0):
+            raise InputError(
+                f"{name}: {objective} of {controller} as loaded is {baseline[name]['mean']!r} on "
+                "the tuning members; the objective is normalised by it, so expected a number > 0"
+            )
+
+    def evaluate(batch: list[Any]) -> None:
+        """Run a generation's trials as one job, then tell them in trial order."""
+        loaded: dict[int, list[Scenario]] = {}
+        refused: dict[int, str] = {}
+        for i, trial in enumerate(batch):
+            try:
+                loaded[i] = [load_scenario(r, {**overrides, **trial.params}) for r in scenarios]
+            except InputError as exc:
+                refused[i] = str(exc)
+        jobs: list[Scenario] = []
+        for j in range(len(base)):  # one scenario's members of every trial side by side
+            for i in loaded:
+                jobs.extend(tuning_members(loaded[i][j], members))
+        tick(len(refused) * trial_runs)
+        runs = iter(_run(jobs, controller, engine, chunk, tick))
+        per: dict[tuple[int, int], list[dict[str, Any]]] = {}
+        for j in range(len(base)):
+            for i in loaded:
+                per[(i, j)] = [next(runs) for _ in range(members)]
+        for i, trial in enumerate(batch):
+            if i in refused:
+                study_mod.tell(st, trial, sampler, None, 0, refused[i])
+                continue
+            ratios, bad = {}, 0
+            for j, name in enumerate(names):
+                mean, b = study_mod.means(per[(i, j)], objective)
+                ratios[name], bad = mean / baseline[name]["mean"], bad + b
+            study_mod.tell(st, trial, sampler, ratios, bad)
+
+    while True:
+        waiting = study_mod.pending(st)
+        if waiting:
+            evaluate(waiting)
+            continue
+        done = study_mod.told(st)
+        if len(done) >= trials:
+            break
+        g = max((t.user_attrs["generation"] for t in done), default=-1) + 1
+        size = min(generation, trials - len(done))
+        st.sampler = study_mod.sampler(sampler, seed, g, generation, x0)
+        batch = []
+        for i in range(size):
+            trial = st.ask(distributions)
+            trial.set_user_attr("generation", g)
+            trial.set_user_attr("generation_size", size)
+            trial.set_user_attr("index", len(done) + i)
+            batch.append(trial)
+        evaluate(batch)
+    return _finish(
+        st,
+        scenarios,
+        base,
+        dims,
+        controller,
+        overrides,
+        settings,
+        engine,
+        chunk,
+        judge_members,
+        tick,
+        start,
+    )
+
+
+def _check_args(
+    sampler: str,
+    objective: str,
+    trials: int,
+    members: int,
+    judge_members: int,
+    generation: int,
+    seed: int,
+) -> None:
     if sampler not in SAMPLERS:
         raise InputError(f"--sampler {sampler!r}: expected one of: {', '.join(SAMPLERS)}")
     if objective not in SUMMARY_METRICS:
@@ -227,213 +313,6 @@ def tune(
             raise InputError(f"{flag}: expected an integer >= {least}, got {value!r}")
     if members > MAX_MEMBERS or judge_members > MAX_MEMBERS:
         raise InputError(f"--members: expected at most {MAX_MEMBERS}")
-    if not scenarios:
-        raise InputError("tune: expected at least one SCENARIO")
-    dims = parse_space(space, controller)
-    base = [load_scenario(ref, overrides) for ref in scenarios]
-    names = [s.name for s in base]
-    for i, name in enumerate(names):
-        if name in names[:i]:
-            raise InputError(f"{scenarios[i]}: name {name!r} is also the name of another SCENARIO")
-    check_space(dims, scenarios, overrides)
-    if resume and storage is None:
-        raise InputError("--resume: needs --storage (or an output beside which the study lives)")
-    engine = engine or LocalEngine()
-    settings = _settings(
-        controller=controller,
-        scenarios=list(scenarios),
-        space={d.key: d.spec for d in dims},
-        members=members,
-        sampler=sampler,
-        seed=seed,
-        objective=objective,
-        overrides={k: repr(v) for k, v in overrides.items()},
-        generation=generation,
-    )
-    optuna.logging.set_verbosity(optuna.logging.WARNING)
-    study_name = f"{controller}@{'+'.join(names)}"
-    study = _open(storage, study_name, resume, settings)
-    distributions = {d.key: d.distribution() for d in dims}
-    x0 = _x0(base[0], dims)
-
-    told = [
-        t
-        for t in study.get_trials(deepcopy=False)
-        if "index" in t.user_attrs and t.state.is_finished()
-    ]
-    left = max(0, trials - len(told))
-    total = (0 if "baseline" in study.user_attrs else len(base) * members) + left * len(
-        base
-    ) * members
-    total += 2 * judge_members * len(base)
-    finished = 0
-
-    def tick(n: int) -> None:
-        nonlocal finished
-        finished += n
-        if progress is not None:
-            progress(finished / max(total, 1))
-
-    train = [tuning_members(s, members) for s in base]
-    if "baseline" not in study.user_attrs:
-        runs = _run([m for group in train for m in group], controller, engine, chunk, tick)
-        baseline = {}
-        for j, name in enumerate(names):
-            mean, bad = _means(runs[j * members : (j + 1) * members], objective)
-            baseline[name] = {"mean": mean, "infeasible_members": bad}
-        study.set_user_attr("baseline", baseline)
-    baseline = study.user_attrs["baseline"]
-    for name in names:
-        if not (np.isfinite(baseline[name]["mean"]) and baseline[name]["mean"] > 0):
-            raise InputError(
-                f"{name}: {objective} of {controller} as loaded is {baseline[name]['mean']!r} on "
-                "the tuning members; the objective is normalised by it, so expected a number > 0"
-            )
-
-    def evaluate(batch: list[Any]) -> None:
-        jobs: list[Scenario] = []
-        slots: list[tuple[int, int]] = []
-        refused: dict[int, str] = {}
-        loaded: dict[int, list[Scenario]] = {}
-        for i, trial in enumerate(batch):
-            try:
-                loaded[i] = [load_scenario(ref, {**overrides, **trial.params}) for ref in scenarios]
-            except InputError as exc:
-                refused[i] = str(exc)
-        for j in range(len(base)):
-            for i in loaded:
-                jobs.extend(tuning_members(loaded[i][j], members))
-                slots.extend([(i, j)] * members)
-        tick(len(refused) * len(base) * members)
-        runs = _run(jobs, controller, engine, chunk, tick)
-        per: dict[tuple[int, int], list[dict[str, Any]]] = {}
-        for slot, m in zip(slots, runs, strict=True):
-            per.setdefault(slot, []).append(m)
-        for i, trial in enumerate(batch):
-            _tell(study, trial, sampler, names, baseline, objective, per, i, refused.get(i))
-
-    while True:
-        pending = [t for t in study.get_trials(deepcopy=False) if t.state.name == "RUNNING"]
-        done = [
-            t
-            for t in study.get_trials(deepcopy=False)
-            if "index" in t.user_attrs and t.state.is_finished()
-        ]
-        if pending:
-            g = pending[0].user_attrs["generation"]
-            asked = [
-                t for t in study.get_trials(deepcopy=False) if t.user_attrs.get("generation") == g
-            ]
-            if len(asked) < pending[0].user_attrs["generation_size"]:  # cut short while asked
-                for t in pending:
-                    optuna.trial.Trial(study, t._trial_id).set_user_attr("discarded", True)
-                    study.tell(t.number, state=optuna.trial.TrialState.FAIL)
-                continue
-            evaluate([optuna.trial.Trial(study, t._trial_id) for t in pending])
-            continue
-        if len(done) >= trials:
-            break
-        g = max((t.user_attrs["generation"] for t in done), default=-1) + 1
-        size = min(generation, trials - len(done))
-        study.sampler = _sampler(sampler, seed, g, x0, generation)
-        batch = []
-        try:
-            for i in range(size):
-                trial = study.ask(distributions)
-                trial.set_user_attr("generation", g)
-                trial.set_user_attr("generation_size", size)
-                trial.set_user_attr("index", len(done) + i)
-                batch.append(trial)
-        except BaseException:
-            for trial in batch:  # a generation cut short while asked is asked again
-                trial.set_user_attr("discarded", True)
-                study.tell(trial, state=optuna.trial.TrialState.FAIL)
-            raise
-        evaluate(batch)
-    return _finish(
-        study,
-        scenarios,
-        base,
-        dims,
-        controller,
-        overrides,
-        settings,
-        engine,
-        chunk,
-        judge_members,
-        tick,
-        start,
-    )
-
-
-def _told(study: Any) -> list[Any]:
-    """The study's finished trials that count (not those of a generation asked again)."""
-    trials = study.get_trials(deepcopy=False)
-    return [t for t in trials if t.state.is_finished() and not t.user_attrs.get("discarded")]
-
-
-def _open(storage: str | None, name: str, resume: bool, settings: dict[str, Any]) -> Any:
-    import optuna
-
-    try:
-        existing = (
-            [s.study_name for s in optuna.get_all_study_summaries(storage)] if storage else []
-        )
-    except Exception as exc:  # an unreachable or malformed storage URL
-        raise InputError(f"--storage {storage}: cannot open ({str(exc).splitlines()[0]})") from None
-    if name in existing and not resume:
-        raise InputError(
-            f"--storage {storage}: holds study {name!r} already; expected --resume to continue "
-            "it, or another --storage"
-        )
-    study = optuna.create_study(
-        storage=storage, study_name=name, direction="minimize", load_if_exists=True
-    )
-    stored = study.user_attrs.get("settings")
-    if stored is None:
-        study.set_user_attr("settings", settings)
-    elif stored != settings:
-        diff = sorted(k for k in settings if stored.get(k) != settings[k])
-        raise InputError(
-            f"--resume: the study {name!r} in {storage} was made with other settings "
-            f"({', '.join(diff)} differ); expected the same command"
-        )
-    return study
-
-
-def _tell(
-    study: Any,
-    trial: Any,
-    sampler: str,
-    names: Sequence[str],
-    baseline: Mapping[str, Any],
-    objective: str,
-    per: Mapping[tuple[int, int], list[dict[str, Any]]],
-    i: int,
-    refused: str | None,
-) -> None:
-    from optuna.trial import TrialState
-
-    if refused is not None:
-        trial.set_user_attr("refused", refused)
-        study.tell(trial.number, state=TrialState.FAIL)
-        return
-    ratios, bad = {}, 0
-    for j, name in enumerate(names):
-        mean, b = _means(per[(i, j)], objective)
-        ratios[name] = mean / baseline[name]["mean"]
-        bad += b
-    value = float(np.mean(list(ratios.values())))
-    trial.set_user_attr("ratios", ratios)
-    trial.set_user_attr("infeasible_members", bad)
-    trial.set_constraint("infeasible_members", float(bad))  # <= 0: feasible
-    if not np.isfinite(value):
-        study.tell(trial.number, state=TrialState.FAIL)
-    elif bad and sampler != "tpe":
-        trial.set_user_attr("objective", value)
-        study.tell(trial.number, state=TrialState.FAIL)
-    else:
-        study.tell(trial.number, value)
 
 
 def _finish(
@@ -456,7 +335,7 @@ def _finish(
     from ..scenario import load_scenario
 
     objective = settings["objective"]
-    told = sorted(_told(study), key=lambda t: t.user_attrs["index"])
+    told = sorted(study_mod.told(study), key=lambda t: t.user_attrs["index"])
     rows = []
     for t in told:
         attrs = t.user_attrs
