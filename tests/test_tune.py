@@ -158,6 +158,11 @@ def test_one_study_on_one_and_two_workers_is_identical():
 def test_a_short_study_improves_gains_that_start_far_off_and_helps_held_out():
     result = _small(trials=8, generation=4)
     data = result.json
+    first = data["trials"][0]  # the parameters as loaded, on the same members: exactly 1
+    assert first["params"] == {
+        f"controller.kanayama_pi.{k}": v for k, v in (("kp", 0.2), ("ki", 0.5))
+    }
+    assert first["objective"] == 1.0
     assert data["best"]["objective"] < 0.85, data["best"]
     ratios = [t["objective"] for t in data["trials"] if t["feasible"]]
     assert min(ratios) == data["best"]["objective"]

@@ -18,6 +18,10 @@ told as FAILED (CMA-ES then learns nothing from it). A combination of values the
 checks refuse (each bound alone was checked first) is told as FAILED too. Neither is ever
 the best trial.
 
+**Trial 0** is the parameters as loaded when they are one point of the space (the same in
+every scenario and inside every range), so the best trial is never worse than them on the
+tuning members (objective 1.0).
+
 **Generations.** Trials are asked :data:`GENERATION` at a time, their members run as one
 job on an engine (batches of one scenario's members across the generation's trials), then
 told in trial order. The sampler is reseeded each generation from ``(seed, generation)``,
@@ -100,23 +104,44 @@ def _run(
     return [dict(m.metrics) for part in done for m in part]
 
 
-def _current(scenario: Scenario, dim: Dimension) -> Any:
-    """The loaded value of a controller parameter, or None for other keys."""
-    parts = dim.key.split(".")
-    if len(parts) == 3 and parts[0] == "controller":
-        return getattr(scenario.controller.params[parts[1]], parts[2], None)
-    return None
+def _loaded(scenario: Scenario, key: str) -> Any:
+    """The value a dotted key has in a loaded scenario (None if it cannot be read back)."""
+    node: Any = scenario
+    for part in key.split("."):
+        if node is scenario.controller and part != "kind":
+            node = scenario.controller.params.get(part)
+        else:
+            node = getattr(node, part, None)
+        if node is None:
+            return None
+    return node
 
 
-def _x0(scenario: Scenario, dims: Sequence[Dimension]) -> dict[str, Any]:
-    """CMA-ES's start: the loaded values clipped into the space (empty if one is unknown)."""
-    x0: dict[str, Any] = {}
+def loaded_point(scenarios: Sequence[Scenario], dims: Sequence[Dimension]) -> dict[str, Any]:
+    """The parameters as loaded, if they are one point of the space in every scenario.
+
+    Returns:
+        ``{key: value}``; empty when a value differs between the scenarios, cannot be read
+        back, or lies outside its dimension.
+    """
+    point: dict[str, Any] = {}
     for d in dims:
-        value = _current(scenario, d)
-        if d.kind == "choice" or not isinstance(value, int | float) or isinstance(value, bool):
+        values = {repr(_loaded(s, d.key)) for s in scenarios}
+        value = _loaded(scenarios[0], d.key)
+        if len(values) != 1 or value is None:
             return {}
-        x0[d.key] = min(max(value, d.low), d.high)  # type: ignore[type-var]
-    return x0
+        if d.kind == "choice":
+            if value not in d.choices:
+                return {}
+        elif (
+            isinstance(value, bool)
+            or not isinstance(value, int | float)
+            or not d.low <= value <= d.high
+            or (d.kind == "int" and value != int(value))
+        ):
+            return {}
+        point[d.key] = int(value) if d.kind == "int" else value
+    return point
 
 
 def tune(
@@ -165,6 +190,8 @@ def tune(
     Raises:
         InputError: bad input of any kind, found before anything runs.
     """
+    from optuna.trial import TrialState
+
     from ..scenario import load_scenario
 
     start = time.perf_counter()
@@ -195,7 +222,7 @@ def tune(
     }
     st = study_mod.open_study(storage, f"{controller}@{'+'.join(names)}", resume, settings)
     distributions = {d.key: d.distribution() for d in dims}
-    x0 = _x0(base[0], dims)
+    start_point = loaded_point(base, dims)
     trial_runs = len(base) * members
     left = max(0, trials - len(study_mod.told(st)))
     total = trial_runs * (left + ("baseline" not in st.user_attrs)) + 2 * judge_members * len(base)
@@ -262,7 +289,9 @@ def tune(
             break
         g = max((t.user_attrs["generation"] for t in done), default=-1) + 1
         size = min(generation, trials - len(done))
-        st.sampler = study_mod.sampler(sampler, seed, g, generation, x0)
+        st.sampler = study_mod.sampler(sampler, seed, g, generation, start_point)
+        if g == 0 and start_point and not st.get_trials(states=(TrialState.WAITING,)):
+            st.enqueue_trial(start_point)  # trial 0: the parameters as loaded (objective 1.0)
         batch = []
         for i in range(size):
             trial = st.ask(distributions)
