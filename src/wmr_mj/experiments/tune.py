@@ -385,19 +385,24 @@ def _finish(
     held_out, line = None, "held out: no feasible trial, nothing to judge"
     if best is not None and judge_members:
         names = [s.name for s in base]
-        tuned = [load_scenario(ref, {**overrides, **best["params"]}) for ref in refs]
+        # The loaded parameters as the best trial: the tuned runs would be the default runs.
+        same = best["params"] == loaded_point(base, dims)
+        tuned = [] if same else [load_scenario(r, {**overrides, **best["params"]}) for r in refs]
         groups = [ensemble(s, judge_members) for s in [*tuned, *base]]
         runs = _run([m for g in groups for m in g], controller, engine, chunk, tick)
-        n, k = judge_members, len(names)
-        metrics = {
-            name: {
-                "tuned": runs[j * n : (j + 1) * n],
-                "default": runs[(k + j) * n : (k + j + 1) * n],
-            }
-            for j, name in enumerate(names)
-        }
+        n, k = judge_members, len(tuned)
+        metrics = {}
+        for j, name in enumerate(names):
+            default = runs[(k + j) * n : (k + j + 1) * n]
+            metrics[name] = {"tuned": default if same else runs[j * n : (j + 1) * n]}
+            metrics[name]["default"] = default
         held_out = compare_results(metrics)
         line = held_out_line(held_out, objective)
+        if same:
+            line = (
+                "held out: no trial beat the parameters as loaded on the tuning members; the "
+                f"best is trial {best['number']}, those parameters (tuned = default)"
+            )
     elif best is not None:
         line = "held out: not judged (--judge-members 0)"
     data = {
