@@ -26,7 +26,7 @@ SAMPLERS = ("tpe", "cmaes", "random")
 """Optuna samplers ``--sampler`` can name."""
 
 
-def sampler(kind: str, seed: int, generation: int, size: int, x0: Mapping[str, Any]) -> Any:
+def sampler(kind: str, seed: int, generation: int, size: int) -> Any:
     """The sampler of one generation, seeded from ``(seed, generation)``.
 
     Args:
@@ -34,7 +34,6 @@ def sampler(kind: str, seed: int, generation: int, size: int, x0: Mapping[str, A
         seed: the study's seed.
         generation: the generation's index.
         size: trials a generation (TPE's random start-up trials; CMA-ES's population).
-        x0: CMA-ES's start (empty: the middle of the space).
     """
     import optuna
 
@@ -46,7 +45,6 @@ def sampler(kind: str, seed: int, generation: int, size: int, x0: Mapping[str, A
         if kind == "cmaes":
             return optuna.samplers.CmaEsSampler(
                 seed=s,
-                x0=dict(x0) or None,
                 popsize=size,
                 n_startup_trials=0,
                 independent_sampler=optuna.samplers.RandomSampler(seed=s),
@@ -163,7 +161,8 @@ def tell(
     value = float(np.mean(list(ratios.values())))
     trial.set_user_attr("ratios", dict(ratios))
     trial.set_user_attr("infeasible_members", bad)
-    trial.set_constraint("infeasible_members", float(bad))  # <= 0: feasible
+    if kind == "tpe":
+        trial.set_constraint("infeasible_members", float(bad))  # <= 0: feasible
     if not np.isfinite(value):
         study.tell(trial, state=TrialState.FAIL)
     elif bad and kind != "tpe":

@@ -289,7 +289,7 @@ def tune(
             break
         g = max((t.user_attrs["generation"] for t in done), default=-1) + 1
         size = min(generation, trials - len(done))
-        st.sampler = study_mod.sampler(sampler, seed, g, generation, start_point)
+        st.sampler = study_mod.sampler(sampler, seed, g, generation)
         if g == 0 and start_point and not st.get_trials(states=(TrialState.WAITING,)):
             st.enqueue_trial(start_point)  # trial 0: the parameters as loaded (objective 1.0)
         batch = []
