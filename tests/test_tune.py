@@ -300,3 +300,20 @@ def test_a_params_file_is_checked_like_the_scenario_and_named(tmp_path, capsys):
     bad.write_text("controller.paper.k1 = \n")
     assert main(["compare", "dry_circle", "--params", str(bad)]) == 2
     assert "not valid TOML" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+@pytest.mark.cluster
+def test_a_study_on_dask_equals_the_local_one():
+    distributed = pytest.importorskip("distributed", reason="the cluster extra is not installed")
+    from wmr_mj.experiments.dask_engine import DaskEngine
+
+    local = _small(engine=LocalEngine(1))
+    with (
+        distributed.LocalCluster(
+            n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None
+        ) as cluster,
+        DaskEngine(cluster.scheduler_address) as engine,
+    ):
+        on_dask = _small(engine=engine)
+    _same(local.json, on_dask.json)
