@@ -226,7 +226,16 @@ def test_the_command_writes_json_report_and_an_overlay_run_accepts(tmp_path, cap
     argv += ["--set", "controller.kanayama_pi.kp=0.2", "--space", "kp=log:0.1:20"]
     argv += ["--json", str(out), "--report", str(tmp_path / "s.md")]
     argv += ["--params-out", str(tmp_path / "best.toml"), "--workers", "1"]
+    plots = tmp_path / "img"
+    try:
+        import matplotlib  # noqa: F401
+
+        argv += ["--plots", str(plots)]
+    except ImportError:
+        plots = None
     assert main(argv) == 0
+    if plots is not None:
+        assert sorted(p.name for p in plots.iterdir()) == ["history.png", "importances.png"]
     data = json.loads(out.read_text())
     assert set(data) >= {"controller", "scenarios", "objective", "space", "trials", "best"}
     assert data["space"] == {"controller.kanayama_pi.kp": "log:0.1:20"}

@@ -136,7 +136,7 @@ def loaded_point(scenarios: Sequence[Scenario], dims: Sequence[Dimension]) -> di
         elif (
             isinstance(value, bool)
             or not isinstance(value, int | float)
-            or not d.low <= value <= d.high
+            or not d.low <= value <= d.high  # type: ignore[operator]
             or (d.kind == "int" and value != int(value))
         ):
             return {}

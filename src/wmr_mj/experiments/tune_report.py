@@ -153,23 +153,18 @@ def plots(study: Any, folder: Path) -> list[Path]:
     import optuna
     from optuna.visualization import matplotlib as ovm
 
-    out = []
     folder.mkdir(parents=True, exist_ok=True)
     with_values = [t for t in study.get_trials(deepcopy=False) if t.value is not None]
+    out = []
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
-        ax = ovm.plot_optimization_history(study)
-    path = folder / "history.png"
-    ax.figure.savefig(path, dpi=120, bbox_inches="tight")
-    plt.close(ax.figure)
-    out.append(path)
-    if len(with_values) >= 2:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
-            evaluator = optuna.importance.PedAnovaImportanceEvaluator()  # no sklearn
-            ax = ovm.plot_param_importances(study, evaluator=evaluator)
-        path = folder / "importances.png"
-        ax.figure.savefig(path, dpi=120, bbox_inches="tight")
-        plt.close(ax.figure)
-        out.append(path)
+        axes = [("history.png", ovm.plot_optimization_history(study))]
+        if len(with_values) >= 2:  # PED-ANOVA: no scikit-learn needed
+            evaluator = optuna.importance.PedAnovaImportanceEvaluator()
+            axes.append(("importances.png", ovm.plot_param_importances(study, evaluator=evaluator)))
+    for name, ax in axes:
+        figure: Any = ax.figure
+        figure.savefig(folder / name, dpi=120, bbox_inches="tight")
+        plt.close(figure)
+        out.append(folder / name)
     return out
