@@ -17,9 +17,12 @@ import math
 import tomllib
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from ..errors import InputError
+
+if TYPE_CHECKING:
+    from ..scenario import Scenario
 
 KINDS = ("float", "log", "int", "choice")
 """What a dimension can be."""
@@ -217,3 +220,43 @@ def check_space(
                     raise InputError(
                         f"--space {d.key}={d.spec}: {value!r} refused: {exc}"
                     ) from None
+
+
+def _loaded(scenario: Scenario, key: str) -> Any:
+    """The value a dotted key has in a loaded scenario (None if it cannot be read back)."""
+    node: Any = scenario
+    for part in key.split("."):
+        if node is scenario.controller and part != "kind":
+            node = scenario.controller.params.get(part)
+        else:
+            node = getattr(node, part, None)
+        if node is None:
+            return None
+    return node
+
+
+def loaded_point(scenarios: Sequence[Scenario], dims: Sequence[Dimension]) -> dict[str, Any]:
+    """The parameters as loaded, if they are one point of the space in every scenario.
+
+    Returns:
+        ``{key: value}``; empty when a value differs between the scenarios, cannot be read
+        back, or lies outside its dimension.
+    """
+    point: dict[str, Any] = {}
+    for d in dims:
+        values = {repr(_loaded(s, d.key)) for s in scenarios}
+        value = _loaded(scenarios[0], d.key)
+        if len(values) != 1 or value is None:
+            return {}
+        if d.kind == "choice":
+            if value not in d.choices:
+                return {}
+        elif (
+            isinstance(value, bool)
+            or not isinstance(value, int | float)
+            or not d.low <= value <= d.high  # type: ignore[operator]
+            or (d.kind == "int" and value != int(value))
+        ):
+            return {}
+        point[d.key] = int(value) if d.kind == "int" else value
+    return point

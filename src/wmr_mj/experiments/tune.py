@@ -51,7 +51,7 @@ from . import study as study_mod
 from .engine import CHUNK, Engine, LocalEngine, check_memory, chunks
 from .ensemble import MAX_MEMBERS, ensemble, member
 from .results import SUMMARY_METRICS, Chunk, compare_results, simulate_chunk
-from .space import Dimension, check_space, parse_space
+from .space import Dimension, check_space, loaded_point, parse_space
 from .study import SAMPLERS
 from .tune_report import held_out_line
 
@@ -102,46 +102,6 @@ def _run(
     check_memory([j.scenarios for j in jobs], engine)
     done = engine.map(simulate_chunk, jobs, lambda i, _r: tick(len(jobs[i].scenarios)))
     return [dict(m.metrics) for part in done for m in part]
-
-
-def _loaded(scenario: Scenario, key: str) -> Any:
-    """The value a dotted key has in a loaded scenario (None if it cannot be read back)."""
-    node: Any = scenario
-    for part in key.split("."):
-        if node is scenario.controller and part != "kind":
-            node = scenario.controller.params.get(part)
-        else:
-            node = getattr(node, part, None)
-        if node is None:
-            return None
-    return node
-
-
-def loaded_point(scenarios: Sequence[Scenario], dims: Sequence[Dimension]) -> dict[str, Any]:
-    """The parameters as loaded, if they are one point of the space in every scenario.
-
-    Returns:
-        ``{key: value}``; empty when a value differs between the scenarios, cannot be read
-        back, or lies outside its dimension.
-    """
-    point: dict[str, Any] = {}
-    for d in dims:
-        values = {repr(_loaded(s, d.key)) for s in scenarios}
-        value = _loaded(scenarios[0], d.key)
-        if len(values) != 1 or value is None:
-            return {}
-        if d.kind == "choice":
-            if value not in d.choices:
-                return {}
-        elif (
-            isinstance(value, bool)
-            or not isinstance(value, int | float)
-            or not d.low <= value <= d.high  # type: ignore[operator]
-            or (d.kind == "int" and value != int(value))
-        ):
-            return {}
-        point[d.key] = int(value) if d.kind == "int" else value
-    return point
 
 
 def tune(
