@@ -9,6 +9,8 @@ its parameter dataclass (:attr:`wmr_mj.control.ControllerSpec.tunable`).
 
 Every bound is loaded into every training scenario before anything runs
 (:func:`check_space`), so a bound the scenario checks refuse is bad input, not a failed trial.
+The parameters as loaded, when they are one point of the space (:func:`loaded_point`), are a
+study's trial 0.
 """
 
 from __future__ import annotations
