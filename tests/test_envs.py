@@ -1,4 +1,4 @@
-"""The Gymnasium environment: Gymnasium's own checker, members as `run --member K`, the vector env."""
+"""The Gymnasium environment: Gymnasium's own checker, members as `run --member K`."""
 
 from __future__ import annotations
 
@@ -56,7 +56,7 @@ def _rollout(env, k: int, actions) -> dict[str, list[float]]:
     _, info = env.reset(options={"member": k})
     got = {c: [info[c]] for c in POSE}
     for a in actions:
-        _, _, term, trunc, info = env.step(a)
+        _, _, term, _, info = env.step(a)
         for c in POSE:
             got[c].append(info[c])
         assert not term

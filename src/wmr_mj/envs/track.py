@@ -89,7 +89,10 @@ class TrackEnv(gym.Env[np.ndarray, np.ndarray]):
         height: frame height, px.
     """
 
-    metadata: dict[str, Any] = {"render_modes": list(RENDER_MODES), "render_fps": 30}
+    metadata: dict[str, Any] = {  # noqa: RUF012  (Gymnasium's convention)
+        "render_modes": list(RENDER_MODES),
+        "render_fps": 30,
+    }
 
     def __init__(
         self,
