@@ -7,6 +7,7 @@ register through :func:`wmr_mj.register_controller`.
 from .baselines import KanayamaPI, KanayamaPIParams
 from .open_loop import OpenLoop, OpenLoopParams
 from .paper import NoDobParams, PaperParams, UncompensatedParams, paper_factory
+from .policy import PolicyController, PolicyParams
 from .registry import ControllerSpec, build, controllers, get, register
 from .traction import PaperTCParams, paper_tc
 
@@ -47,6 +48,13 @@ register(
     "spin-aware trust gate and traction control",
     PaperTCParams,
     paper_tc,
+)
+register(
+    "policy",
+    "a saved policy (.npz linear, or .onnx) on the measurement, as trained in the Gymnasium "
+    "environment; set controller.policy.path",
+    PolicyParams,
+    PolicyController,
 )
 
 __all__ = ["ControllerSpec", "build", "controllers", "get", "register"]
