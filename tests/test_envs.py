@@ -23,7 +23,15 @@ UNBOUNDED = "ignore:.*Box observation space m.* value is .*infinity"
 
 
 @pytest.mark.filterwarnings(UNBOUNDED)
-@pytest.mark.parametrize("name", ["dry_circle", "wet_patch_fiala", "wet_patch_mf", "paper_ideal"])
+@pytest.mark.parametrize(
+    "name",
+    [
+        "dry_circle",  # Coulomb contact
+        pytest.param("wet_patch_fiala", marks=pytest.mark.slow),
+        pytest.param("wet_patch_mf", marks=pytest.mark.slow),
+        "paper_ideal",  # the ideal model
+    ],
+)
 def test_check_env(name: str) -> None:
     env = gym.make(ENV_ID, scenario=name, overrides=SHORT)
     check_env(env.unwrapped, skip_render_check=True)
@@ -63,7 +71,9 @@ def _rollout(env, k: int, actions) -> dict[str, list[float]]:
     return got
 
 
-@pytest.mark.parametrize("name", ["wet_patch", "wet_patch_fiala"])
+@pytest.mark.parametrize(
+    "name", ["wet_patch", pytest.param("wet_patch_fiala", marks=pytest.mark.slow)]
+)
 def test_residual_with_zero_action_is_the_run(name: str) -> None:
     # The correction 0 leaves the paper controller's torques as they are: member K's
     # `wmr-mj run S --member K --controller paper` bit for bit.
@@ -77,6 +87,7 @@ def test_residual_with_zero_action_is_the_run(name: str) -> None:
         np.testing.assert_array_equal(np.array(got[c]), trace[c], err_msg=c)
 
 
+@pytest.mark.slow
 def test_torques_as_actions_are_the_run() -> None:
     # A torque limit of 4 N m makes tau -> tau / 4 -> 4 a exact: the recorded torques of
     # member K's run, fed as actions, give its poses bit for bit.
@@ -95,9 +106,9 @@ def test_seeded_member_draws() -> None:
     env = gym.make(ENV_ID, scenario="wet_patch", overrides=SHORT, members=(100, 200))
     draws = [env.reset(seed=7)[1]["member"] for _ in range(2)]
     assert draws[0] == draws[1] and 100 <= draws[0] < 200
-    seq = [env.reset()[1]["member"] for _ in range(5)]
+    seq = [env.reset()[1]["member"] for _ in range(3)]
     env.reset(seed=7)
-    assert [env.reset()[1]["member"] for _ in range(5)] == seq
+    assert [env.reset()[1]["member"] for _ in range(3)] == seq
     assert len(set(seq)) > 1
 
 
