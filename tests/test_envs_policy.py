@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import subprocess
 import sys
 
@@ -85,3 +86,28 @@ def test_policy_zero_and_bad_files(tmp_path) -> None:
     done = subprocess.run(cli, capture_output=True, text=True)
     assert done.returncode == 2, done.stderr
     assert "expected arrays" in done.stderr and "Traceback" not in done.stderr
+
+
+def test_onnx_policy_acts_as_the_npz_one(tmp_path) -> None:
+    pytest.importorskip("onnxruntime")
+    from wmr_mj.control.policy import OnnxPolicy
+    from wmr_mj.control.policy_onnx import save_onnx
+
+    pol = _policy("paper", 2)
+    pol.save(tmp_path / "p.npz")
+    save_onnx(pol, tmp_path / "p.onnx")
+    onnx = OnnxPolicy(str(tmp_path / "p.onnx"))
+    assert onnx.residual == "paper"
+    assert onnx.base_params == json.loads(json.dumps(pol.base_params))  # tuples as lists
+    x = np.random.default_rng(3).normal(0.0, 2.0, (64, SIZE))
+    # float32 arithmetic on 14 terms of size ~1: a few 1e-7 apart
+    np.testing.assert_allclose(onnx.act(x), pol.act(x), rtol=0, atol=2e-6)
+    over = {"duration": 0.1, "eval_window": [0.0, 0.1]}
+    runs = {}
+    for ext in ("npz", "onnx"):
+        s = wmr_mj.load_scenario(
+            "wet_patch", {**over, "controller.policy.path": str(tmp_path / f"p.{ext}")}
+        )
+        runs[ext] = wmr_mj.simulate(s, controller="policy").trace
+    for c in ("tau_L", "tau_R"):
+        np.testing.assert_allclose(runs["onnx"][c], runs["npz"][c], rtol=0, atol=1e-5)
