@@ -32,8 +32,12 @@ import numpy as np
 
 import wmr_mj
 import wmr_mj.envs
-from wmr_mj.control.observation import SIZE
+from wmr_mj.control.observation import NAMES, SIZE
 from wmr_mj.control.policy import LinearPolicy, base_params_of
+
+UNSCALED = [NAMES.index("a_L"), NAMES.index("a_R")]
+"""The previous action's terms keep their own scale: normalized by the small spread of the
+actions seen, they would feed the action back to itself with a gain above 1."""
 
 
 @dataclass
@@ -56,10 +60,18 @@ class Stats:
         self.m2 = self.m2 + m2_x + delta**2 * (self.count * k / total)
         self.count = total
 
+    def centre(self) -> np.ndarray:
+        """The mean the policy subtracts (0 for :data:`UNSCALED`)."""
+        out = self.mean.copy()
+        out[UNSCALED] = 0.0
+        return out
+
     def std(self) -> np.ndarray:
-        """Standard deviation, 1 where a term has not varied (a constant term stays as is)."""
+        """The scale it divides by: the standard deviation (1 where constant, or unscaled)."""
         var = self.m2 / max(self.count, 1.0)
-        return np.where(var > 1e-12, np.sqrt(var), 1.0)
+        out = np.where(var > 1e-12, np.sqrt(var), 1.0)
+        out[UNSCALED] = 1.0
+        return out
 
 
 def rollout(
@@ -116,7 +128,8 @@ def train(
     # The states' statistics start from the zero policy's episodes (the base controller's
     # alone with a residual): raw states would scale the first perturbations by 1/std.
     start = rng.integers(*members, size=2 * directions).tolist()
-    ret, seen = rollout(envs, np.zeros((2 * directions, 2, SIZE)), stats.mean, stats.std(), start)
+    zero = np.zeros((2 * directions, 2, SIZE))
+    ret, seen = rollout(envs, zero, stats.centre(), stats.std(), start)
     stats.add(seen)
     log(f"zero policy: mean return {ret.mean():.4f} over {2 * directions} rollouts")
     history = [{"iteration": -1, "mean_return": float(ret.mean()), "wall_s": 0.0}]
@@ -127,7 +140,7 @@ def train(
         Ws[0::2] += noise * delta
         Ws[1::2] -= noise * delta
         pairs = rng.integers(*members, size=directions).tolist()
-        mean, std = stats.mean.copy(), stats.std()
+        mean, std = stats.centre(), stats.std()
         ret, seen = rollout(envs, Ws, mean, std, [k for k in pairs for _ in (0, 1)])
         stats.add(seen)
         r_plus, r_minus = ret[0::2], ret[1::2]
@@ -146,7 +159,7 @@ def train(
     envs.close()
     s = wmr_mj.load_scenario(scenario, overrides)
     base = base_params_of(s.controller.params[residual]) if residual else None
-    return LinearPolicy(M, stats.mean.copy(), stats.std(), residual or "", base), history
+    return LinearPolicy(M, stats.centre(), stats.std(), residual or "", base), history
 
 
 def evaluate(
