@@ -22,6 +22,7 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
+from ..control.observation import SIZE
 from ..errors import InputError
 from ..scenario import Scenario
 from .fleet import INFO_KEYS, Fleet, RewardWeights
@@ -77,6 +78,7 @@ class TrackVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
         self._rngs: list[np.random.Generator | None] = [None] * num_envs
         self._autoreset = np.zeros(num_envs, dtype=bool)
         self._running = np.zeros(num_envs, dtype=bool)
+        self._last = np.zeros((num_envs, SIZE))
 
     def _rng(self, i: int, seed: int | None) -> np.random.Generator:
         rng = self._rngs[i]
@@ -102,12 +104,12 @@ class TrackVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
         for i in np.flatnonzero(which).tolist():
             rng = self._rng(i, seeds[i])
             pick = dict(opts)
-            if isinstance(chosen, Sequence):
+            if isinstance(chosen, Sequence | np.ndarray):
                 if len(chosen) != n:
                     raise InputError(
                         f"Track-v0: options['member']: expected {n} members, got {len(chosen)}"
                     )
-                pick["member"] = chosen[i]
+                pick["member"] = int(chosen[i])
             slots.append(i)
             members.append(reset_member(pick, rng, *self.members))
         obs, info = self.fleet.start(slots, members)
@@ -121,13 +123,13 @@ class TrackVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
         self._last = out.copy()
         return out, infos
 
-    _last: np.ndarray = np.zeros((0, 0))
-
     def step(
         self, actions: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
         """One control period for every sub-environment (autoresetting those that ended)."""
         n = self.num_envs
+        if not (self._running | self._autoreset).all():
+            raise InputError("Track-v0: step: call reset() first")
         acts = np.asarray(actions, dtype=np.float64).reshape(n, 2)
         again = np.flatnonzero(self._autoreset).tolist()
         running = self._running & ~self._autoreset
@@ -162,7 +164,9 @@ class TrackVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
 def _seeds(seed: int | Sequence[int | None] | None, n: int) -> list[int | None]:
     if seed is None:
         return [None] * n
-    if isinstance(seed, int | np.integer) and not isinstance(seed, bool):
+    if isinstance(seed, bool) or not isinstance(seed, int | np.integer | Sequence):
+        raise InputError(f"Track-v0: seed: expected an integer or {n} of them, got {seed!r}")
+    if isinstance(seed, int | np.integer):
         return [int(seed) + i for i in range(n)]
     seeds = list(seed)
     if len(seeds) != n:
