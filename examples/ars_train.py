@@ -14,7 +14,7 @@ Training draws members from ``--members LO:HI`` (default ``1000:100000``); ``wmr
 
     python examples/ars_train.py --scenario wet_patch --residual paper --out policy.npz
     wmr-mj compare wet_patch --controllers policy,paper,uncompensated --members 32 \\
-        --set controller.policy.path=policy.npz --json compare.json
+        --set 'controller.policy.path="policy.npz"' --json compare.json
 
 With ``--residual paper`` the zero policy is the paper's controller, so training starts from
 a working law and learns a correction (the default); ``--residual none`` learns the torques.
@@ -219,7 +219,7 @@ def main() -> None:
     print(f"wrote {args.out}; judge it on members it never met:")
     print(
         f"  wmr-mj compare {args.scenario} --controllers policy,{residual or 'paper'},"
-        f"uncompensated --members 32 --set controller.policy.path={args.out}"
+        f"uncompensated --members 32 --set 'controller.policy.path=\"{args.out}\"'"
     )
 
 
