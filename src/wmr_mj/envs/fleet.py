@@ -17,7 +17,6 @@ the truth and the true tracking error taken, the scenario's divergence tests app
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -119,10 +118,10 @@ class _Cohort:
                 s.controller.params.get(name) or registry.get(name).params_cls() for s in scenarios
             ]
             self.base = registry.get(name).factory(params, [s.robot for s in scenarios], fleet.dt)
-            m, r = self._inputs()
+            m, r = self.inputs()
             self.base.reset(m, r)
 
-    def _inputs(self) -> tuple[Any, Any]:
+    def inputs(self) -> tuple[Any, Any]:
         """The measurement and reference sample the base controller reads now."""
         f, k = self.fleet, self.k
         t = k * f.dt
@@ -173,10 +172,6 @@ class Fleet:
         self._cohort: list[_Cohort | None] = [None] * size
         self._pos = np.zeros(size, dtype=np.int64)
         self._cohorts: list[_Cohort] = []
-
-    def cohort(self, slot: int) -> _Cohort | None:
-        """The cohort slot ``slot`` runs in, or None between episodes."""
-        return self._cohort[slot]
 
     def start(self, slots: list[int], members: list[int]) -> tuple[np.ndarray, dict[str, Any]]:
         """Start an episode of member ``members[j]`` in slot ``slots[j]``, all as one cohort.
@@ -247,7 +242,7 @@ class Fleet:
         a_L, a_R = a[:, 0], a[:, 1]
         t = c.k * dt
         if c.base is not None:
-            m, r = c._inputs()
+            m, r = c.inputs()
             b_L, b_R = c.base.step(m, r)
             tau_L = np.clip(b_L + a_L * lim, -lim, lim)
             tau_R = np.clip(b_R + a_R * lim, -lim, lim)
@@ -305,11 +300,3 @@ class Fleet:
         """Drop every cohort (plants and their MuJoCo data)."""
         self._cohorts.clear()
         self._cohort = [None] * self.size
-
-
-def check_finite(value: float, key: str) -> float:
-    """``value`` as a float if finite; ValueError naming ``key`` otherwise."""
-    v = float(value)
-    if not math.isfinite(v):
-        raise ValueError(f"{key}: expected a finite number, got {value!r}")
-    return v
