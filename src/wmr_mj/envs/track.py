@@ -175,8 +175,16 @@ class TrackEnv(gym.Env[np.ndarray, np.ndarray]):
                 from ..viz.camera import CameraObserver
 
                 name, width, height = self._camera_args
+                ref = np.array(self.fleet.ref_rows)  # (periods + 1, 7): x_r, y_r first
+                margin = 1.0  # m around the reference path
+                box = (
+                    float(ref[:, 0].min()) - margin,
+                    float(ref[:, 0].max()) + margin,
+                    float(ref[:, 1].min()) - margin,
+                    float(ref[:, 1].max()) + margin,
+                )
                 self._camera = CameraObserver(
-                    self.scenario, name, width=width, height=height, video=False
+                    self.scenario, name, width=width, height=height, video=False, extent=box
                 )
             return self._camera.frame(plant.model, plant.data)
         if self._viewer is None:
