@@ -10,7 +10,7 @@ marked diverged.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any, Protocol
 
 import numpy as np
@@ -41,15 +41,24 @@ class Observer(Protocol):
 
 
 class Schedule:
-    """When each observer is due, and the calls themselves."""
+    """When each observer is due, and the calls themselves.
 
-    def __init__(self, observers: Sequence[Observer], channels: Sequence[str]) -> None:
-        """Schedule ``observers`` over a trace buffer whose rows are ``channels``."""
+    Each observer watches one member of the batch (member 0 of a lone run).
+    """
+
+    def __init__(
+        self,
+        observers: Sequence[Observer],
+        channels: Sequence[str],
+        members: Sequence[int] | None = None,
+    ) -> None:
+        """Schedule ``observers`` (watching ``members``) over trace buffers of ``channels``."""
         for obs in observers:
             if int(obs.every) < 1:
                 raise ValueError(f"observer {obs!r}: every = {obs.every}, expected >= 1")
         self.observers = tuple(observers)
         self.channels = tuple(channels)
+        self.members = tuple(members) if members is not None else (0,) * len(self.observers)
         self.due = [0] * len(self.observers)
 
     def fire(self, k: int, plant: Any, buf: np.ndarray) -> int:
@@ -65,12 +74,45 @@ class Schedule:
             period no run reaches when there are no observers.
 
         """
-        if not self.observers:
-            return 1 << 62
-        trace = {c: buf[i, :k] for i, c in enumerate(self.channels)}
-        stop = False
+        due, ended = self.fire_members(k, plant, lambda _member: buf)
+        return NEVER if ended else due
+
+    def fire_members(
+        self, k: int, plant: Any, buffer: Callable[[int], np.ndarray | None]
+    ) -> tuple[int, set[int]]:
+        """Call the observers due at period ``k``, each with its member's trace so far.
+
+        Args:
+            k: periods done.
+            plant: the plant (a batched plant for a batch of several members).
+            buffer: a member's trace buffer (one row a channel, columns ``0 .. k-1`` filled),
+                or None for a member no longer looked at (its observers are dropped).
+
+        Returns:
+            ``(next due period, members whose observer asked to end them)``; the period is one
+            no run reaches when no observer is left.
+
+        """
+        ended: set[int] = set()
+        traces: dict[int, Mapping[str, np.ndarray] | None] = {}
         for i, obs in enumerate(self.observers):
-            if self.due[i] == k:
-                stop = bool(obs(k, plant, trace)) or stop
-                self.due[i] = k + int(obs.every)
-        return NEVER if stop else min(self.due)
+            if self.due[i] != k:
+                continue
+            member = self.members[i]
+            if member not in traces:
+                buf = buffer(member)
+                traces[member] = (
+                    None if buf is None else {c: buf[j, :k] for j, c in enumerate(self.channels)}
+                )
+            trace = traces[member]
+            if trace is None:
+                self.due[i] = _LATER
+                continue
+            if obs(k, plant, trace):
+                ended.add(member)
+            self.due[i] = k + int(obs.every)
+        return min(self.due, default=_LATER), ended
+
+
+_LATER = 1 << 62
+"""A period no run reaches."""

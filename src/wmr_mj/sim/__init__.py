@@ -1,12 +1,14 @@
 """The batched closed loop, its trace and its plants (see :mod:`wmr_mj.sim.loop`)."""
 
 from ..types import INTERNAL_CHANNELS
+from .closed_loop import ClosedLoop
 from .loop import simulate, simulate_batch
 from .plant import build_plant, structure_key
 from .trace import CHANNELS, Run
 
 __all__ = [
     "CHANNELS",
+    "ClosedLoop",
     "INTERNAL_CHANNELS",
     "Run",
     "build_plant",

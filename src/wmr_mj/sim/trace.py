@@ -1,11 +1,16 @@
-"""The trace: its channels, the result of a run, and the samples' conversions.
+"""The trace: its channels, the writer that fills it, the result of a run.
 
-A run's trace is one (channels, periods) float64 buffer whose rows are the channels of
-:data:`CHANNELS`; ``Run.trace`` maps each channel to its row (a view).
+:func:`sample` is the one place that says which value goes into which channel, in which order;
+:data:`CHANNELS` is read off it. A run's trace is one (channels, periods) float64 buffer whose
+rows are the channels; ``Run.trace`` maps each channel to its row (a view).
+:class:`TraceWriter` collects the samples of every member of a batch a block of periods at a
+time and hands out each member's trace (so far, for observers; at the end, cut to the
+periods it ran).
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field, fields
 from typing import Any
 
@@ -14,38 +19,60 @@ import numpy as np
 from ..scenario import Scenario
 from ..types import INTERNAL_CHANNELS, BatchMeasurement, BatchRef, Measurement, RefSample
 
-CHANNELS: tuple[str, ...] = (
-    "t",
-    "x", "y", "theta",
-    "x_r", "y_r", "theta_r", "v_r", "omega_r",
-    "e_x", "e_y", "e_theta",
-    "v", "omega", "skid_u",
-    "tau_L", "tau_R",
-    "psi_L", "psi_R",
-    "slip_L", "slip_R",
-    "mu_L", "mu_R",
-    "normal_L", "normal_R",
-    "contact_L", "contact_R",
-    "Fx_L", "Fx_R", "Fy_L", "Fy_R", "slip_angle_L", "slip_angle_R",
-    *INTERNAL_CHANNELS,
+BLOCK_ONE = 512
+"""Control periods of a lone member's samples collected before they go into its trace."""
+
+BLOCK_MANY = 64
+"""The same for a batch: (periods, channels, members) stays small beside the cache (1.3 MB
+at 64 members) however many members there are."""
+
+
+def sample(
+    t: Any,
+    truth: Any,
+    ref: Any,
+    error: tuple[Any, Any, Any],
+    torques: tuple[Any, Any],
+    meas: Any,
+    internals: Sequence[Any],
+) -> tuple[Any, ...]:
+    """One control period's sample, channel by channel (floats, or (B,) arrays but ``t``).
+
+    Args:
+        t: the period's time, s.
+        truth: the plant's truth (:class:`wmr_mj.types.Truth` or ``BatchTruth``).
+        ref: the reference sample.
+        error: ``(e_x, e_y, e_theta)``, the tracking error of eq. (13).
+        torques: ``(tau_L, tau_R)`` commanded, N m.
+        meas: what the controllers read.
+        internals: the controllers' internals in :data:`INTERNAL_CHANNELS` order.
+    """
+    tr = truth
+    return (
+        t, tr.x, tr.y, tr.theta, ref.x_r, ref.y_r, ref.theta_r, ref.v_r, ref.omega_r,
+        *error, tr.v, tr.omega, tr.skid_u, *torques, meas.psi_L, meas.psi_R,
+        tr.slip_L, tr.slip_R, tr.mu_L, tr.mu_R, tr.normal_L, tr.normal_R,
+        tr.contact_L, tr.contact_R, tr.Fx_L, tr.Fx_R, tr.Fy_L, tr.Fy_R,
+        tr.slip_angle_L, tr.slip_angle_R, *internals,
+    )  # fmt: skip
+
+
+class _Names:
+    """Stands in for a record whose every field is its own name."""
+
+    def __getattr__(self, name: str) -> str:
+        return name
+
+
+CHANNELS: tuple[str, ...] = sample(
+    "t", _Names(), _Names(), ("e_x", "e_y", "e_theta"), ("tau_L", "tau_R"), _Names(),
+    INTERNAL_CHANNELS,
 )  # fmt: skip
 """Trace channels, SI units: see the README's table. Truth: x..theta, v, omega, skid_u, slip_*,
 mu_*, normal_*, contact_* (1.0/0.0), Fx_*, Fy_* (tangential wheel forces), slip_angle_*.
-Measurement: psi_* (encoder rates). Controller: tau_* (commanded, saturated), and the internals
-(NaN where a controller has none)."""
-
-TRUTH_CHANNELS = (
-    "x", "y", "theta", "v", "omega", "skid_u", "slip_L", "slip_R", "mu_L", "mu_R",
-    "normal_L", "normal_R", "contact_L", "contact_R", "Fx_L", "Fx_R", "Fy_L", "Fy_R",
-    "slip_angle_L", "slip_angle_R",
-)  # fmt: skip
-"""The channels taken from the truth, each the field of the same name."""
-
-INDEX = {c: i for i, c in enumerate(CHANNELS)}
-INTERNAL_ROWS = tuple(INDEX[c] for c in INTERNAL_CHANNELS)
-
-_MEAS_FIELDS = tuple(f.name for f in fields(BatchMeasurement))[1:]
-_REF_FIELDS = tuple(f.name for f in fields(BatchRef))[1:]
+Reference: x_r..omega_r; e_*: the tracking error. Measurement: psi_* (encoder rates).
+Controller: tau_* (commanded, saturated), and the internals (NaN where a controller has
+none)."""
 
 
 @dataclass
@@ -67,22 +94,101 @@ class Run:
     diverged_reason: str | None = None
 
 
-def take_measurement(meas: BatchMeasurement, idx: np.ndarray | None) -> Any:
+class TraceWriter:
+    """The traces of a batch, filled a sample (one control period of every member) at a time.
+
+    A batch of one takes samples of floats into a flat list; a larger batch takes samples of
+    (B,) arrays (``t`` a float) into a (periods, channels, B) block. Either goes into the
+    members' buffers a block at a time: one numpy conversion a block, not a strided column
+    write every period.
+
+    Args:
+        lengths: each member's periods (the buffer's columns).
+    """
+
+    def __init__(self, lengths: Sequence[int]) -> None:
+        C = len(CHANNELS)
+        self.size = len(lengths)
+        self.bufs = [np.full((C, int(n)), np.nan) for n in lengths]
+        self.lengths = [int(n) for n in lengths]
+        self.written = 0
+        """Periods written so far (in the buffers or in the block)."""
+        self._k0 = 0
+        if self.size == 1:
+            self._flat: list[Any] = []
+            self._extend = self._flat.extend
+            self.write = self._write_floats
+        else:
+            self._block = np.full((BLOCK_MANY, C, self.size), np.nan)
+            self.write = self._write_arrays
+
+    def _write_floats(self, row: tuple[Any, ...]) -> None:
+        """Take one period's sample of floats (see :func:`sample`)."""
+        self._extend(row)
+        self.written += 1
+        if self.written - self._k0 == BLOCK_ONE:
+            self.flush()
+
+    def _write_arrays(self, row: tuple[Any, ...]) -> None:
+        """Take one period's sample of (B,) arrays (see :func:`sample`)."""
+        blk = self._block[self.written - self._k0]
+        for j, value in enumerate(row):
+            blk[j] = value
+        self.written += 1
+        if self.written - self._k0 == BLOCK_MANY:
+            self.flush()
+
+    def flush(self) -> None:
+        """Move the collected samples into the members' buffers."""
+        k0, k = self._k0, self.written
+        if k == k0:
+            return
+        if self.size == 1:
+            buf = self.bufs[0]
+            flat = np.fromiter(self._flat, np.float64, len(self._flat))
+            buf[:, k0:k] = flat.reshape(k - k0, buf.shape[0]).T
+            self._flat.clear()
+        else:
+            # every channel of a row is written each period: no need to clear the block
+            for i, buf in enumerate(self.bufs):
+                stop = min(k, self.lengths[i])
+                if stop > k0:
+                    buf[:, k0:stop] = self._block[: stop - k0, :, i].T
+        self._k0 = k
+
+    def buffer(self, member: int) -> np.ndarray:
+        """Member ``member``'s (channels, periods) buffer, flushed up to :attr:`written`."""
+        self.flush()
+        return self.bufs[member]
+
+    def trace(self, member: int, used: int) -> dict[str, np.ndarray]:
+        """Member ``member``'s trace of its first ``used`` periods (the rest freed)."""
+        buf = self.buffer(member)
+        if used < buf.shape[1]:
+            buf = buf[:, :used].copy()
+        return {c: buf[i] for i, c in enumerate(CHANNELS)}
+
+
+_MEAS_FIELDS = tuple(f.name for f in fields(BatchMeasurement))[1:]
+_REF_FIELDS = tuple(f.name for f in fields(BatchRef))[1:]
+
+
+def take_measurement(meas: BatchMeasurement, idx: slice | None) -> Any:
     """Members ``idx`` of a batch measurement (all for None); one member as floats."""
     if idx is None:
         return meas
-    if len(idx) == 1:
-        i = int(idx[0])
+    if idx.stop - idx.start == 1:
+        i = idx.start
         return Measurement(meas.t, *(getattr(meas, f)[i].item() for f in _MEAS_FIELDS))
     return BatchMeasurement(meas.t, *(getattr(meas, f)[idx] for f in _MEAS_FIELDS))
 
 
-def take_ref(ref: BatchRef, idx: np.ndarray | None) -> Any:
+def take_ref(ref: BatchRef, idx: slice | None) -> Any:
     """Members ``idx`` of a batch reference sample (all for None); one member as floats."""
     if idx is None:
         return ref
-    if len(idx) == 1:
-        i = int(idx[0])
+    if idx.stop - idx.start == 1:
+        i = idx.start
         return RefSample(ref.t, *(getattr(ref, f)[i].item() for f in _REF_FIELDS))
     return BatchRef(ref.t, *(getattr(ref, f)[idx] for f in _REF_FIELDS))
 

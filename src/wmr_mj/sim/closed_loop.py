@@ -1,0 +1,297 @@
+"""The closed loop of a batch, one control period at a time.
+
+Each control period ``k`` (time ``t_k = k control_dt``) the loop reads the sensors, takes the
+reference sample (computed for the whole run before the first period), asks the controllers
+for torques, records the sample (truth, measurement, controller internals, the torques about
+to be applied), tests it (:mod:`.stops`), applies the torques and advances the plant by one
+control period. The controllers never read truth; truth goes only to the trace.
+
+One loop serves every batch size: a batch of one runs on its scalar plant with floats, a
+larger batch on the batched plant with (B,) arrays, through the same code (the laws are
+written over :mod:`wmr_mj.ops`, with the same bits either way). Members of one controller
+next to each other share one batched controller. A member that stops, stops alone: its trace
+ends at that sample, and the plant leaves it where it was.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from .. import ops
+from ..control import registry
+from ..kinematics import tracking_error
+from ..observe import Observer, Schedule
+from ..reference import make_reference
+from ..scenario import Scenario
+from ..sensors import Sensors
+from ..types import INTERNAL_CHANNELS, BatchRef, RefSample
+from .plant import build_group
+from .stops import Stops
+from .trace import CHANNELS, TraceWriter, as_batch, as_scalar, sample, take_measurement, take_ref
+
+Progress = Callable[[float], None]
+
+_NANS = (math.nan,) * len(INTERNAL_CHANNELS)
+
+
+def periods(scenario: Scenario) -> int:
+    """Control periods of a scenario's run (at least one)."""
+    return max(1, round(scenario.duration / scenario.plant.control_dt))
+
+
+def controller_params(scenario: Scenario, name: str) -> Any:
+    """Controller ``name``'s parameters in ``scenario`` (its defaults if it has no table)."""
+    params = scenario.controller.params.get(name)
+    return params if params is not None else registry.get(name).params_cls()
+
+
+class Controllers:
+    """The controllers of a batch: one batched controller a run of members of one name.
+
+    Args:
+        scenarios: the members.
+        names: each member's controller; members of one name should sit next to each other
+            (each run of one name is one batched controller).
+        control_dt: the control period, s.
+    """
+
+    def __init__(self, scenarios: Sequence[Scenario], names: Sequence[str], control_dt: float):
+        B = len(scenarios)
+        self.size = B
+        self.subs: list[tuple[Any, slice | None]] = []
+        start = 0
+        for i in range(1, B + 1):
+            if i == B or names[i] != names[start]:
+                part = scenarios[start:i]
+                name = names[start]
+                ctrl = registry.get(name).factory(
+                    [controller_params(s, name) for s in part], [s.robot for s in part], control_dt
+                )
+                self.subs.append((ctrl, None if i - start == B else slice(start, i)))
+                start = i
+        self._internals = np.full((len(INTERNAL_CHANNELS), B), np.nan)
+        if B == 1:
+            ctrl = self.subs[0][0]
+            self._one_step, self._one_get = ctrl.step, ctrl.internals.get
+
+    def reset(self, meas: Any, ref: Any) -> None:
+        """Set every controller's state for a run starting at ``meas.t``."""
+        for ctrl, idx in self.subs:
+            ctrl.reset(take_measurement(meas, idx), take_ref(ref, idx))
+
+    def step(self, meas: Any, ref: Any) -> tuple[Any, Any, Sequence[Any]]:
+        """``(tau_L, tau_R, internals)`` of every member (floats for a batch of one).
+
+        ``internals`` in :data:`wmr_mj.types.INTERNAL_CHANNELS` order, NaN where a controller
+        has none: a tuple of floats, or a (channels, B) array.
+        """
+        if self.size == 1:
+            tau_L, tau_R = self._one_step(meas, ref)
+            return tau_L, tau_R, tuple(map(self._one_get, INTERNAL_CHANNELS, _NANS))
+        tau_L = np.empty(self.size)
+        tau_R = np.empty(self.size)
+        internals = self._internals
+        for ctrl, idx in self.subs:
+            tl, tr = ctrl.step(take_measurement(meas, idx), take_ref(ref, idx))
+            where = slice(None) if idx is None else idx
+            tau_L[where] = tl
+            tau_R[where] = tr
+            get = ctrl.internals.get
+            for j, c in enumerate(INTERNAL_CHANNELS):
+                internals[j, where] = get(c, math.nan)
+        return tau_L, tau_R, internals
+
+
+class ClosedLoop:
+    """Scenarios of one model structure run together, a control period at a time.
+
+    :meth:`period` runs one period with the scenarios' controllers; a caller that chooses the
+    torques itself (a learning environment) calls :meth:`read`, then :meth:`step` with its
+    torques (and, if it used them, the controllers' :meth:`control`).
+
+    Args:
+        scenarios: the members (one :func:`wmr_mj.plants.structure_key`).
+        names: each member's controller (registered names), or None for no controllers
+            (the caller passes every period's torques to :meth:`step`).
+
+    Attributes:
+        k: control periods done.
+        periods: the longest member's periods.
+        plant: the scalar plant of a batch of one, else the batched plant.
+        stops: which members still run and why the others stopped.
+        build_s: wall seconds spent building the plant.
+        writer: the members' traces.
+    """
+
+    def __init__(self, scenarios: Sequence[Scenario], names: Sequence[str] | None) -> None:
+        self.scenarios = list(scenarios)
+        B = len(self.scenarios)
+        first = self.scenarios[0]
+        self.dt = dt = first.plant.control_dt
+        lengths = [periods(s) for s in self.scenarios]
+        self.periods = N = max(lengths)
+        start = time.perf_counter()
+        batch, single = build_group(self.scenarios)
+        self.build_s = time.perf_counter() - start
+        self.one = single is not None
+        t_grid = np.arange(N) * dt
+        if single is not None:
+            table = make_reference(first.reference).table(t_grid)  # 7 arrays of n
+            self._rows = list(zip(*(c.tolist() for c in table), strict=True))
+            self.plant: Any = single
+            self._advance = lambda dt, active: single.advance(dt)
+            self._problems = _one_problem(single)
+        else:
+            # every member's reference in one (7, N, B) block, a member at a time
+            self._R = np.full((7, N, B), np.nan)
+            for i, (s, n) in enumerate(zip(self.scenarios, lengths, strict=True)):
+                self._R[:, :n, i] = np.array(make_reference(s.reference).table(t_grid[:n]))
+            self.plant = batch
+            self._advance = batch.advance  # type: ignore[union-attr]
+            self._problems = batch.problems  # type: ignore[union-attr]
+        self.sensors = Sensors([s.sensors for s in self.scenarios], dt, [s.seed for s in scenarios])
+        self.controllers = None if names is None else Controllers(self.scenarios, names, dt)
+        self.writer = TraceWriter(lengths)
+        self.stops = Stops([s.divergence_error for s in self.scenarios], lengths)
+        self.k = 0
+        self._write = self.writer.write
+        self._measure, self._truth, self._apply = self.plant.measure, self.plant.truth, self.plant.apply
+
+    def read(self) -> tuple[Any, Any]:
+        """``(measurement, reference)`` of period :attr:`k`: what a controller reads now."""
+        k = self.k
+        meas = self._measure()
+        if self.one:
+            if not self.sensors.ideal:
+                meas = as_scalar(self.sensors.read(as_batch(meas)))
+            return meas, RefSample(k * self.dt, *self._rows[k])
+        return self.sensors.read(meas), BatchRef(k * self.dt, *self._R[:, k])
+
+    def control(self, meas: Any, ref: Any) -> tuple[Any, Any, Sequence[Any]]:
+        """The scenarios' controllers on period :attr:`k`: ``(tau_L, tau_R, internals)``."""
+        ctrls = self.controllers
+        if ctrls is None:
+            raise ValueError("ClosedLoop.control: the loop was built without controllers")
+        if self.k == 0:
+            ctrls.reset(meas, ref)
+        return ctrls.step(meas, ref)
+
+    def step(
+        self,
+        tau_L: Any,
+        tau_R: Any,
+        meas: Any,
+        ref: Any,
+        internals: Sequence[Any] = _NANS,
+    ) -> bool:
+        """Record period :attr:`k` with these torques (N m), test it, apply them, advance.
+
+        Args:
+            tau_L: left wheel torques (a float for a batch of one, else (B,)).
+            tau_R: right wheel torques.
+            meas: the period's measurement (from :meth:`read`).
+            ref: the period's reference sample (from :meth:`read`).
+            internals: the controllers' internals (from :meth:`control`); NaN without.
+
+        Returns:
+            Whether any member still runs.
+        """
+        k = self.k
+        t = k * self.dt
+        tr = self._truth()
+        e_x, e_y, e_th = tracking_error(tr.x, tr.y, tr.theta, ref.x_r, ref.y_r, ref.theta_r)
+        if not self.one and internals is _NANS:
+            internals = np.full((len(_NANS), self.stops.size), np.nan)
+        self._write(sample(t, tr, ref, (e_x, e_y, e_th), (tau_L, tau_R), meas, internals))
+        self.k = k + 1
+        stops = self.stops
+        if not stops.control(k, t, tau_L, tau_R, ops.sqrt(e_x * e_x + e_y * e_y)):
+            return False
+        active = stops.active
+        self._apply(ops.where(active, tau_L, 0.0), ops.where(active, tau_R, 0.0))
+        self._advance(self.dt, active)
+        problems = self._problems()
+        if problems:
+            stops.plant(k, t + self.dt, problems)
+        return stops.period_done(k)
+
+    def period(self) -> bool:
+        """One control period with the scenarios' controllers; whether any member still runs."""
+        meas, ref = self.read()
+        tau_L, tau_R, internals = self.control(meas, ref)
+        return self.step(tau_L, tau_R, meas, ref, internals)
+
+    def run(
+        self,
+        progress: Progress | None = None,
+        observers: Mapping[int, Sequence[Observer]] | None = None,
+    ) -> None:
+        """Run every period left, until every member stopped.
+
+        Args:
+            progress: called now and then with the fraction done (0..1).
+            observers: member -> hooks called every few periods with the plant and that
+                member's trace so far (see :mod:`wmr_mj.observe`); one that returns True
+                ends its member there (not a divergence).
+        """
+        pairs = [(i, o) for i, obs in (observers or {}).items() for o in obs]
+        schedule = Schedule([o for _, o in pairs], CHANNELS, [i for i, _ in pairs])
+        due = self._observe(schedule, 0)
+        N = self.periods
+        every = max(1, N // 50)
+        period = self.period
+        for k in range(self.k, N):
+            running = period()
+            if not running and not self._observed_end(k):
+                break
+            if progress is not None and k % every == 0:
+                progress(k / N)
+            if k + 1 == due:
+                due = self._observe(schedule, k + 1)
+                running = running and self.stops.any_active()
+            if not running:
+                break
+
+    def _observed_end(self, k: int) -> bool:
+        """Whether some member ended normally after period ``k`` (its observers look once more)."""
+        stops = self.stops
+        return any(r is None and u == k + 1 for r, u in zip(stops.reasons, stops.used, strict=True))
+
+    def _observe(self, schedule: Schedule, k: int) -> int:
+        """Call the observers due after ``k`` periods; end the members they ask to end."""
+        stops = self.stops
+
+        def buffer(i: int) -> np.ndarray | None:
+            # members that diverged or ended before ``k`` are not looked at again
+            return self.writer.buffer(i) if stops.reasons[i] is None and stops.used[i] >= k else None
+
+        due, ended = schedule.fire_members(k, self.plant, buffer)
+        for i in ended:
+            stops.end(i, k)
+        return due
+
+    def results(self) -> tuple[list[dict[str, np.ndarray]], list[str | None]]:
+        """Every member's trace and divergence reason (call when done)."""
+        stops = self.stops
+        traces = [self.writer.trace(i, stops.used[i]) for i in range(stops.size)]
+        return traces, list(stops.reasons)
+
+    def physics_steps(self) -> list[int]:
+        """Physics steps each member took."""
+        steps = self.plant.physics_steps
+        return [int(steps)] if self.one else [int(v) for v in steps.tolist()]
+
+
+def _one_problem(plant: Any) -> Callable[[], dict[int, str]]:
+    problem = plant.problem
+
+    def problems() -> dict[int, str]:
+        issue = problem()
+        return {} if issue is None else {0: issue}
+
+    return problems
