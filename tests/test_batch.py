@@ -163,3 +163,14 @@ def test_wrong_argument_types_name_the_argument(call, argument: str) -> None:
 
 def test_empty_batch_gives_no_runs() -> None:
     assert wmr_mj.simulate_batch([]) == []
+
+
+def test_one_controller_a_scenario_in_one_batch() -> None:
+    s = wmr_mj.load_scenario("wet_patch", SHORT)
+    names = ["paper", "uncompensated", "paper", "kanayama_pi"]
+    batch = wmr_mj.simulate_batch([s] * len(names), names)
+    assert [r.controller for r in batch] == names
+    for name, run in zip(names, batch, strict=True):
+        assert_same_run(wmr_mj.simulate(s, name), run, name)
+    with pytest.raises(TypeError, match="one a scenario"):
+        wmr_mj.simulate_batch([s, s], ["paper"])

@@ -165,3 +165,48 @@ def test_compare_streams_each_controller_under_its_prefix(tmp_path):
         _, v = scalars(got, f"/{run.controller}/trace/v")
         np.testing.assert_array_equal(v, run.trace["v"])
     assert (tmp_path / "file.rrd").stat().st_size > 0
+
+
+def test_compare_streams_the_nominal_members_while_they_run(tmp_path):
+    """``compare --connect``: the nominal runs arrive block by block as they run, each
+    controller under its prefix, while the other members' chunks go to the workers."""
+    from wmr_mj.experiments.engine import LocalEngine
+    from wmr_mj.experiments.results import run_ensembles
+    from wmr_mj.viz.live import live_observers
+
+    scenario = short("dry_circle", 0.4)
+    controllers = ["paper", "uncompensated"]
+    save = tmp_path / "got.rrd"
+    seen: dict[str, list[tuple[int, int]]] = defaultdict(list)
+
+    class Count:
+        every = 50
+
+        def __init__(self, controller):
+            self.controller = controller
+
+        def __call__(self, k, plant, trace):
+            seen[self.controller].append((k, len(trace["t"])))
+            return False
+
+    with grpc_server(save) as url:
+        session = LiveSession(LiveOptions(connect=url))
+        lives = live_observers(session, [(scenario, c) for c in controllers], min_wall_s=0.0)
+        by = dict(zip(controllers, lives, strict=True))
+        runs = run_ensembles(
+            [scenario], controllers, members=3, engine=LocalEngine(2), chunk=2,
+            keep_nominal=True, watch=lambda s, c: [by[c], Count(c)],
+        )  # fmt: skip
+        for c in controllers:
+            by[c].finish(runs["dry_circle"][c][0].run)
+        session.close()
+        wait_stable(save)
+    got = arrived(save)
+    for c in controllers:
+        nominal = runs["dry_circle"][c][0].run
+        n = len(nominal.trace["t"])
+        assert seen[c] == [(k, k) for k in range(0, n + 1, 50)]  # the trace so far, each time
+        _, v = scalars(got, f"/{c}/trace/v")
+        np.testing.assert_array_equal(v, nominal.trace["v"])
+        alone = simulate(scenario, c)
+        np.testing.assert_array_equal(nominal.trace["x"], alone.trace["x"])

@@ -42,10 +42,8 @@ def _controllers(args: argparse.Namespace, suite: Any) -> list[str]:
 
 def cmd_compare(args: argparse.Namespace) -> int:
     """``wmr-mj compare``: ensembles, tables, JSON, recordings, plot, and a suite's gate."""
-    from ..atomic import write_text
     from ..experiments.engine import LocalEngine
-    from ..experiments.report import ensemble_table, markdown_report
-    from ..experiments.results import any_diverged, compare_results, member_metrics, run_ensembles
+    from ..experiments.results import run_ensembles
     from ..experiments.suites import load_suite, suites_file
     from ..scenario import load_scenario, resolve
 
@@ -85,24 +83,59 @@ def cmd_compare(args: argparse.Namespace) -> int:
         [("--report", args.report), ("--json", args.json), ("--plot", args.plot), *rrds], inputs
     )
     rrd = Path(args.rrd) if args.rrd is not None else None
-    from .watch import camera_request, film, live_options, stream_runs
+    from .watch import camera_request, live_options
 
     live = live_options(args)
     cameras = [camera_request(args, s) for s in scenarios]  # every scenario checked
     camera = cameras[0]
     if camera is not None and rrd is None and live is None:
         raise InputError("--camera: the frames go into a recording; add --rrd or a live flag")
-    with progress("compare") as bar:
-        runs = run_ensembles(
-            scenarios,
-            controllers,
-            members=args.members,
-            engine=LocalEngine(args.workers),
-            chunk=args.chunk,
-            paths=rrd is not None,
-            keep_nominal=rrd is not None or live is not None or camera is not None,
-            on_done=lambda done, total: bar(done / total),
-        )
+    # Live without a camera streams the nominal members as they run (their chunks run in
+    # this process); camera frames are rendered after the runs, so those streams follow them.
+    session, watchers = (None, {}) if camera is not None else _live(live, scenarios, controllers)
+    try:
+        with progress("compare") as bar:
+            runs = run_ensembles(
+                scenarios,
+                controllers,
+                members=args.members,
+                engine=LocalEngine(args.workers),
+                chunk=args.chunk,
+                paths=rrd is not None,
+                keep_nominal=rrd is not None or live is not None or camera is not None,
+                on_done=lambda done, total: bar(done / total),
+                watch=(lambda s, c: [watchers[(s.name, c)]]) if watchers else None,
+            )
+        for name, per in runs.items():
+            for c, ms in per.items():
+                if (name, c) in watchers:
+                    watchers[(name, c)].finish(ms[0].run)
+        paths = (report, json_path, plot, rrd)
+        return _outputs(suite, refs, runs, paths, camera, live, session)
+    finally:
+        if session is not None:
+            session.close()
+
+
+def _outputs(
+    suite: Any,
+    refs: list[str],
+    runs: Any,
+    paths: tuple[Path | None, Path | None, Path | None, Path | None],
+    camera: Any,
+    live: Any,
+    session: Any,
+) -> int:
+    """Tables, report, JSON, recordings, live streams, plot and the gate of finished runs.
+
+    ``paths`` are ``--report``, ``--json``, ``--plot`` and ``--rrd`` (None where not asked).
+    """
+    report, json_path, plot, rrd = paths
+    from ..atomic import write_text
+    from ..experiments.report import ensemble_table, markdown_report
+    from ..experiments.results import any_diverged, compare_results, member_metrics
+    from .watch import film, stream_runs
+
     results = compare_results(member_metrics(runs))
     # Expectations name a scenario as the suite lists it (a bundled name or a path);
     # run_ensembles keeps the order given and rejects two scenarios of one name.
@@ -118,7 +151,11 @@ def cmd_compare(args: argparse.Namespace) -> int:
     footage = film(camera, nominal)
     if rrd is not None:
         _write_recordings(rrd, runs, footage)
-    stream_runs(live, nominal, footage)
+    if session is not None:
+        print(f"live: {len(nominal)} runs streamed as they ran", file=sys.stderr)
+        session.wait()
+    else:
+        stream_runs(live, nominal, footage)
     if plot is not None:
         from ..experiments.plots import member_plot
 
@@ -135,6 +172,20 @@ def cmd_compare(args: argparse.Namespace) -> int:
         print("compare: at least one member diverged", file=sys.stderr)
         return EXIT_FAILED
     return EXIT_OK
+
+
+def _live(
+    live: Any, scenarios: list[Any], controllers: list[str]
+) -> tuple[Any, dict[tuple[str, str], Any]]:
+    """The live session and a live observer for each scenario's nominal member a controller."""
+    if live is None:
+        return None, {}
+    from ..viz.live import LiveSession, live_observers
+
+    session = LiveSession(live)
+    pairs = [(s, c) for s in scenarios for c in controllers]
+    observers = live_observers(session, pairs)
+    return session, {(s.name, c): o for (s, c), o in zip(pairs, observers, strict=True)}
 
 
 def _write_recordings(rrd: Path, runs: Any, footage: Any) -> None:

@@ -1,15 +1,16 @@
 """Engines: map a picklable function over work items, in input order, wherever they run.
 
 An :class:`Engine` only decides *where* work runs, never how it is cut: callers cut their
-work into fixed chunks (members of one scenario and one controller, the chunk size fixed by
-the command), so every engine, whatever its worker count, returns bit-identical numbers for
-the same command. :class:`LocalEngine` (worker processes of this machine, surviving a dead
-worker) lives in :mod:`.pool`; the Dask engine in :mod:`.dask_engine`.
+work into fixed chunks (:func:`grouped_chunks`: members that share a model structure, of any
+scenario and controller, the chunk size fixed by the command), so every engine, whatever its
+worker count, returns bit-identical numbers for the same command. :class:`LocalEngine`
+(worker processes of this machine, surviving a dead worker) lives in :mod:`.pool`; the Dask
+engine in :mod:`.dask_engine`.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Hashable, Sequence
 from typing import Any, Protocol, TypeVar
 
 from ..errors import InputError
@@ -18,10 +19,11 @@ from .pool import LocalEngine
 T = TypeVar("T")
 R = TypeVar("R")
 
-__all__ = ["CHUNK", "Engine", "LocalEngine", "check_memory", "chunks"]
+__all__ = ["CHUNK", "Engine", "LocalEngine", "check_memory", "chunks", "grouped_chunks"]
 
 CHUNK = 32
-"""Members of one scenario and one controller per unit of work (default of ``--chunk``).
+"""Members per unit of work (default of ``--chunk``), of any scenarios and controllers that
+share a model structure.
 
 A batch pays a fixed cost a control period for each numpy operation of its laws: 8 members
 cost as much a member as a lone run (7x bare ``mj_step``), 32 members 3x (docs/performance.md);
@@ -56,6 +58,23 @@ def chunks(count: int, size: int) -> list[range]:
     if isinstance(size, bool) or size < 1:
         raise InputError(f"--chunk: expected an integer >= 1, got {size}")
     return [range(i, min(i + size, count)) for i in range(0, count, size)]
+
+
+def grouped_chunks(keys: Sequence[Hashable], size: int) -> list[list[int]]:
+    """Item indices cut into fixed chunks, items of one key together, ``size`` at a time.
+
+    Items keep their order within a key; keys come in the order they first appear. The
+    chunks depend on the items and ``size`` alone, never on the number of workers.
+
+    Args:
+        keys: each item's key (the model structure its batch must share).
+        size: chunk size, >= 1.
+    """
+    chunks(0, size)  # checks the size
+    groups: dict[Hashable, list[int]] = {}
+    for i, key in enumerate(keys):
+        groups.setdefault(key, []).append(i)
+    return [idx[j : j + size] for idx in groups.values() for j in range(0, len(idx), size)]
 
 
 def check_memory(units: Sequence[Sequence[Any]], engine: object) -> None:

@@ -1,7 +1,8 @@
 """Ensemble comparisons: run every member with every controller, and the compare JSON.
 
-:func:`run_ensembles` cuts the work into fixed chunks (consecutive members of one scenario
-and one controller), hands them to an :class:`~wmr_mj.experiments.engine.Engine`, and
+:func:`run_ensembles` cuts the work into fixed chunks (members of any scenario and controller
+that share a model structure, member by member: every scenario's and controller's member 0
+first), hands them to an :class:`~wmr_mj.experiments.engine.Engine`, and
 collects per member its metrics (and, when asked, its path and the nominal member's full
 run). :func:`compare_results` turns the members' metrics into the JSON of
 ``docs/design.md``: per scenario and controller the nominal member's metrics at the top,
@@ -10,6 +11,7 @@ run). :func:`compare_results` turns the members' metrics into the JSON of
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -18,9 +20,10 @@ import numpy as np
 
 from ..errors import InputError
 from ..metrics import METRIC_NAMES
+from ..plants import structure_key
 from ..scenario import Scenario
 from . import statistics
-from .engine import CHUNK, Engine, LocalEngine, check_memory, chunks
+from .engine import CHUNK, Engine, LocalEngine, check_memory, grouped_chunks
 from .ensemble import ensemble
 
 PATH_EVERY = 10
@@ -60,32 +63,39 @@ class MemberRun:
 
 @dataclass(frozen=True)
 class Chunk:
-    """One unit of work: consecutive members of one scenario, with one controller.
+    """One unit of work: members that share a model structure, each with its controller.
 
     Attributes:
         scenarios: the members' scenarios (already perturbed).
-        controller: the controller's registered name.
+        controllers: each member's controller (registered names), or one name for all.
         paths: hand back each member's path.
         keep_nominal: hand back member 0's full run if it is in the chunk.
     """
 
     scenarios: tuple[Scenario, ...]
-    controller: str
+    controllers: tuple[str, ...] | str
     paths: bool = False
     keep_nominal: bool = False
 
 
-def simulate_chunk(chunk: Chunk) -> list[MemberRun]:
+def simulate_chunk(
+    chunk: Chunk, observers: Mapping[int, Sequence[Any]] | None = None
+) -> list[MemberRun]:
     """Simulate a chunk's members as one batch (a picklable top-level function for engines).
 
     A member's numbers do not depend on the batch it runs in (``simulate_batch``'s
     contract), so chunking changes the cost, never the results.
+
+    Args:
+        chunk: the work.
+        observers: member (index in the chunk) -> loop observers watching it as it runs.
     """
     from ..sim import simulate_batch
 
+    names = chunk.controllers
     out = []
     for s, run in zip(
-        chunk.scenarios, simulate_batch(chunk.scenarios, chunk.controller), strict=True
+        chunk.scenarios, simulate_batch(chunk.scenarios, names, observers=observers), strict=True
     ):
         path = None
         if chunk.paths:
@@ -111,6 +121,7 @@ def run_ensembles(
     paths: bool = False,
     keep_nominal: bool = False,
     on_done: Callable[[int, int], None] | None = None,
+    watch: Watch | None = None,
 ) -> Ensembles:
     """Run every member of every scenario with every controller.
 
@@ -123,6 +134,9 @@ def run_ensembles(
         paths: keep each member's path (for ensemble plots and recordings).
         keep_nominal: keep member 0's full run (for its recording).
         on_done: called as ``on_done(chunks done, chunks in all)`` as chunks finish.
+        watch: observers for each nominal member (member 0 of a scenario with a controller),
+            e.g. a live stream: the chunks holding them run in this process, while the
+            engine runs the others, and the observers see them as they run.
 
     Returns:
         ``{scenario name: {controller: [MemberRun of member 0, 1, ...]}}`` in the order given.
@@ -144,28 +158,96 @@ def run_ensembles(
     for c in controllers:
         registry.get(c)
     expanded = [ensemble(s, members) for s in scenarios]
-    jobs: list[Chunk] = []
-    where: list[tuple[str, str]] = []
-    for s, group in zip(scenarios, expanded, strict=True):
+    # every (scenario, controller, member), member by member: each chunk's members share a
+    # structure, and the nominal members come first
+    labels = [
+        (si, c, k)
+        for k in range(max(len(e) for e in expanded))
+        for si, group in enumerate(expanded)
+        if k < len(group)
+        for c in controllers
+    ]
+    parts = grouped_chunks([structure_key(expanded[si][k]) for si, _, k in labels], chunk)
+    jobs = [
+        Chunk(
+            tuple(expanded[labels[i][0]][labels[i][2]] for i in part),
+            tuple(labels[i][1] for i in part),
+            paths,
+            keep_nominal,
+        )
+        for part in parts
+    ]
+    engine = engine or LocalEngine()
+    check_memory([j.scenarios for j in jobs], engine)
+    done = _map(engine, jobs, parts, labels, watch, on_done)
+    per: dict[tuple[int, str], list[MemberRun]] = {}
+    for part, part_runs in zip(parts, done, strict=True):
+        for i, run in zip(part, part_runs, strict=True):
+            per.setdefault(labels[i][:2], []).append(run)
+    out: Ensembles = {name: {} for name in names}
+    for si, name in enumerate(names):
         for c in controllers:
-            for part in chunks(len(group), chunk):
-                jobs.append(Chunk(tuple(group[i] for i in part), c, paths, keep_nominal))
-                where.append((s.name, c))
+            out[name][c] = sorted(per[(si, c)], key=lambda r: r.member)
+    return out
+
+
+Watch = Callable[[Scenario, str], Sequence[Any]]
+"""``watch(nominal scenario, controller)``: the loop observers of a nominal member."""
+
+
+def _map(
+    engine: Engine,
+    jobs: list[Chunk],
+    parts: list[list[int]],
+    labels: list[tuple[int, str, int]],
+    watch: Watch | None,
+    on_done: Callable[[int, int], None] | None,
+) -> list[list[MemberRun]]:
+    """Run the chunks: those of watched members here, as the engine runs the others."""
+    lock = threading.Lock()
     finished = 0
 
     def count(_index: int, _result: list[MemberRun]) -> None:
         nonlocal finished
-        finished += 1
-        if on_done is not None:
-            on_done(finished, len(jobs))
+        with lock:
+            finished += 1
+            if on_done is not None:
+                on_done(finished, len(jobs))
 
-    engine = engine or LocalEngine()
-    check_memory([j.scenarios for j in jobs], engine)
-    done = engine.map(simulate_chunk, jobs, count)
-    out: Ensembles = {name: {c: [] for c in controllers} for name in names}
-    for (name, c), part_runs in zip(where, done, strict=True):
-        out[name][c].extend(part_runs)
-    return out
+    local: dict[int, dict[int, Sequence[Any]]] = {}
+    if watch is not None:
+        for j, part in enumerate(parts):
+            looks = {
+                m: watch(jobs[j].scenarios[m], labels[i][1])
+                for m, i in enumerate(part)
+                if labels[i][2] == 0
+            }
+            if any(looks.values()):
+                local[j] = looks
+    if not local:
+        return engine.map(simulate_chunk, jobs, count)
+    results: list[Any] = [None] * len(jobs)
+    failed: list[BaseException] = []
+
+    def here() -> None:
+        # in a thread beside the engine's map, which keeps the main thread (signals go there)
+        try:
+            for j, looks in local.items():
+                results[j] = simulate_chunk(jobs[j], looks)
+                count(j, results[j])
+        except BaseException as exc:  # handed to the main thread below
+            failed.append(exc)
+
+    thread = threading.Thread(target=here, name="watched-chunks", daemon=True)
+    thread.start()
+    rest = [j for j in range(len(jobs)) if j not in local]
+    mapped = engine.map(simulate_chunk, [jobs[j] for j in rest], count)
+    for j, value in zip(rest, mapped, strict=True):
+        results[j] = value
+    thread.join()
+    if failed:
+        raise failed[0]
+    return results
 
 
 def compare_results(

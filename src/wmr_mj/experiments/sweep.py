@@ -1,12 +1,12 @@
 """Sweeps: a grid of scenario overrides, each point an ensemble run with every controller.
 
-The work is cut into fixed batches (one grid point, one controller, ``chunk``
-consecutive members), the same for every engine and worker count, so one command gives
-one set of numbers wherever it runs. An engine maps :func:`run_batch` over the batches;
-finished batches go to the resume cache as they arrive. The result is the sweep JSON of
-``design.md``: ``{"axes": {key: values}, "points": [{"overrides": {...}, "results": <the
-compare JSON of that point>}, ...]}``. Wall-clock times are left out of it: they differ
-from run to run and are not a result.
+The work is cut into fixed batches (``chunk`` members that share a model structure, of any
+grid points and controllers, member by member), the same for every engine and worker count,
+so one command gives one set of numbers wherever it runs. An engine maps :func:`run_batch`
+over the batches; finished batches go to the resume cache as they arrive. The result is the
+sweep JSON of ``design.md``: ``{"axes": {key: values}, "points": [{"overrides": {...},
+"results": <the compare JSON of that point>}, ...]}``. Wall-clock times are left out of it:
+they differ from run to run and are not a result.
 """
 
 from __future__ import annotations
@@ -16,9 +16,10 @@ from dataclasses import dataclass
 from typing import Any
 
 from ..errors import InputError
+from ..plants import structure_key
 from ..scenario import Scenario
 from .cache import Cache, cache_key
-from .engine import CHUNK, Engine, check_memory, chunks
+from .engine import CHUNK, Engine, check_memory, chunks, grouped_chunks
 from .ensemble import ensemble
 from .grid import Axis, points, validate
 from .results import Chunk, compare_results, simulate_chunk
@@ -29,21 +30,24 @@ UNTIMED = ("wall_time_s",)
 
 @dataclass(frozen=True)
 class Batch:
-    """One unit of work: consecutive members of one grid point, with one controller."""
+    """One unit of work: members that share a model structure, each with its controller.
 
-    point: int
-    controller: str
-    first: int
+    Attributes:
+        labels: ``(grid point, controller, member)`` of each member.
+        scenarios: the members' scenarios.
+    """
+
+    labels: tuple[tuple[int, str, int], ...]
     scenarios: tuple[Scenario, ...]
 
     def key(self) -> str:
-        """The cache key: the members' full specification, the controller, the version."""
-        return cache_key((self.controller, self.scenarios))
+        """The cache key: the members' full specification, controllers, the version."""
+        return cache_key((tuple(c for _, c, _ in self.labels), self.scenarios))
 
 
 def run_batch(batch: Batch) -> list[dict[str, Any]]:
     """Run every member of ``batch`` as one chunk: a metrics dict a member, timings empty."""
-    runs = simulate_chunk(Chunk(batch.scenarios, batch.controller))
+    runs = simulate_chunk(Chunk(batch.scenarios, tuple(c for _, c, _ in batch.labels)))
     return [{**r.metrics, **dict.fromkeys(UNTIMED)} for r in runs]
 
 
@@ -92,11 +96,20 @@ def plan(
     loaded = validate(scenario, dict(overrides or {}), grid)
     chunks(0, chunk)  # checks the size
     ensembles = tuple(tuple(ensemble(s, members)) for s in loaded)
-    batches = tuple(
-        Batch(p, c, part.start, ens[part.start : part.stop])
+    labels = [
+        (p, c, k)
+        for k in range(max(len(e) for e in ensembles))
         for p, ens in enumerate(ensembles)
+        if k < len(ens)
         for c in controllers
-        for part in chunks(len(ens), chunk)
+    ]
+    parts = grouped_chunks([structure_key(ensembles[p][k]) for p, _, k in labels], chunk)
+    batches = tuple(
+        Batch(
+            tuple(labels[i] for i in part),
+            tuple(ensembles[labels[i][0]][labels[i][2]] for i in part),
+        )
+        for part in parts
     )
     return Plan(scenario, tuple(axes), tuple(grid), ensembles, tuple(controllers), batches)
 
@@ -143,12 +156,16 @@ def run(
             progress(done, len(batches))
 
     engine.map(run_batch, [batches[i] for i in todo], on_done=finished)
+    got: dict[tuple[int, str], list[tuple[int, dict[str, Any]]]] = {}
+    for b, value in zip(batches, results, strict=True):
+        for (p, c, k), metrics in zip(b.labels, value or [], strict=False):
+            got.setdefault((p, c), []).append((k, metrics))
     out_points = []
     for p, point in enumerate(sweep.points):
-        per: dict[str, list[dict[str, Any]]] = {c: [] for c in sweep.controllers}
-        for b, value in zip(batches, results, strict=True):
-            if b.point == p and value is not None:
-                per[b.controller].extend(value)
+        per = {
+            c: [m for _, m in sorted(got.get((p, c), []), key=lambda km: km[0])]
+            for c in sweep.controllers
+        }
         name = sweep.members[p][0].name
         out_points.append({"overrides": dict(point), "results": compare_results({name: per})})
     return {"axes": {a.key: list(a.values) for a in sweep.axes}, "points": out_points}

@@ -8,8 +8,8 @@ from .trace import CHANNELS, Run
 
 __all__ = [
     "CHANNELS",
-    "ClosedLoop",
     "INTERNAL_CHANNELS",
+    "ClosedLoop",
     "Run",
     "build_plant",
     "simulate",

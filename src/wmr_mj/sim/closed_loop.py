@@ -160,7 +160,8 @@ class ClosedLoop:
         self.stops = Stops([s.divergence_error for s in self.scenarios], lengths)
         self.k = 0
         self._write = self.writer.write
-        self._measure, self._truth, self._apply = self.plant.measure, self.plant.truth, self.plant.apply
+        plant = self.plant
+        self._measure, self._truth, self._apply = plant.measure, plant.truth, plant.apply
 
     def read(self) -> tuple[Any, Any]:
         """``(measurement, reference)`` of period :attr:`k`: what a controller reads now."""
@@ -268,7 +269,8 @@ class ClosedLoop:
 
         def buffer(i: int) -> np.ndarray | None:
             # members that diverged or ended before ``k`` are not looked at again
-            return self.writer.buffer(i) if stops.reasons[i] is None and stops.used[i] >= k else None
+            looked_at = stops.reasons[i] is None and stops.used[i] >= k
+            return self.writer.buffer(i) if looked_at else None
 
         due, ended = schedule.fire_members(k, self.plant, buffer)
         for i in ended:

@@ -98,13 +98,10 @@ class Stops:
     def plant(self, k: int, t: float, problems: Mapping[int, str]) -> None:
         """Stop members whose plant reported a problem after period ``k``, at time ``t``."""
         for i, issue in problems.items():
-            if self.size == 1 and self.active or self.size > 1 and self.active[i]:
+            if self._running(i):
                 self.reasons[i] = plant_problem(issue, t)
                 self.used[i] = k + 1
-                if self.size == 1:
-                    self.active = False
-                else:
-                    self.active[i] = False
+                self._stop_one(i)
 
     def period_done(self, k: int) -> bool:
         """End the members whose run is ``k + 1`` periods; whether any member still runs."""
@@ -116,7 +113,13 @@ class Stops:
     def end(self, member: int, k: int) -> None:
         """Stop ``member`` after ``k`` periods without a divergence (an observer's wish)."""
         self.used[member] = min(self.used[member], k)
+        self._stop_one(member)
+
+    def _running(self, i: int) -> bool:
+        return bool(self.active if self.size == 1 else self.active[i])
+
+    def _stop_one(self, i: int) -> None:
         if self.size == 1:
             self.active = False
         else:
-            self.active[member] = False
+            self.active[i] = False

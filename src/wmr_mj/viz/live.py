@@ -16,7 +16,7 @@ import math
 import shutil
 import sys
 import time
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -38,7 +38,7 @@ from .entities import (
     series_of,
     time_of,
 )
-from .layout import PANELS, camera_path, extent, plan
+from .layout import PANELS, RunSlot, ScenarioGroup, camera_path, extent, plan
 
 if TYPE_CHECKING:
     from ..scenario import Scenario
@@ -192,6 +192,7 @@ class LiveObserver:
         block_s: float = BLOCK_S,
         min_wall_s: float = MIN_WALL_S,
         camera: CameraObserver | None = None,
+        layout: tuple[ScenarioGroup, RunSlot] | None = None,
     ) -> None:
         """Log the static scene and the blueprint now; blocks follow from the loop.
 
@@ -202,6 +203,9 @@ class LiveObserver:
             block_s: simulated seconds between the loop's calls.
             min_wall_s: wall seconds between two sends (0: send at every call).
             camera: a camera observer whose new frames each send carries.
+            layout: the run's scenario group and slot in a recording of several runs whose
+                blueprint and scenes are logged already (:func:`live_observers`); None: the
+                run alone, its blueprint and scene logged now.
 
         """
         from ..sim import Run
@@ -214,19 +218,19 @@ class LiveObserver:
         self._last = -math.inf
         self.camera = camera
         self.scenario = scenario
-        skeleton = Run(scenario, controller, reference_trace(scenario))
-        (group,) = plan([skeleton])
-        self.slot = group.slots[0]
+        if layout is None:
+            (group,) = plan([Run(scenario, controller, reference_trace(scenario))])
+            cameras = {group.slots[0].prefix: camera.camera} if camera is not None else {}
+            self.rec.send_blueprint(
+                build_blueprint([group], {group.slots[0].prefix: LIVE_CHANNELS}, cameras)
+            )
+            self.rec.send_recording_name(f"{scenario.name}: {controller} (live)")
+            log_scene(self.rec, group)
+            self.slot = group.slots[0]
+        else:
+            group, self.slot = layout
         self.root = group.root
-        cameras = {self.slot.prefix: camera.camera} if camera is not None else {}
-        self.rec.send_blueprint(
-            build_blueprint([group], {self.slot.prefix: LIVE_CHANNELS}, cameras)
-        )
-        self.rec.send_recording_name(f"{scenario.name}: {controller} (live)")
-        log_world(self.rec, self.root)
-        log_terrain(self.rec, self.root, scenario.terrain, extent(group))
-        log_reference_path(self.rec, self.root, skeleton.trace)
-        log_robot_params(self.rec, self.root, scenario.robot, 0.0, scenario.duration)
+        self.target = self.slot is group.slots[0]  # one run of a scenario sends its target
         log_robot_body(self.rec, self.slot, scenario.robot)
         if camera is not None:
             from .camera import log_footage_style
@@ -243,7 +247,8 @@ class LiveObserver:
         n = len(trace["t"])
         if n > self.sent:
             start = self.sent
-            send_target(self.rec, self.root, trace, start)
+            if self.target:
+                send_target(self.rec, self.root, trace, start)
             send_pose(self.rec, self.slot, trace, self.scenario.robot, start)
             shown = {c: v for c, v in series_of(trace).items() if c in LIVE_CHANNELS}
             send_series(self.rec, self.slot, time_of(trace), shown, self.styled, start)
@@ -269,3 +274,51 @@ class LiveObserver:
         t0 = time.perf_counter()
         log_path(self.rec, self.slot, run.trace)
         self.send_s += time.perf_counter() - t0
+
+
+def log_scene(rec: rr.RecordingStream, group: ScenarioGroup) -> None:
+    """A scenario's static scene: world frame, terrain, reference path, robot parameters."""
+    scenario = group.slots[0].run.scenario
+    log_world(rec, group.root)
+    log_terrain(rec, group.root, scenario.terrain, extent(group))
+    log_reference_path(rec, group.root, group.slots[0].run.trace)
+    log_robot_params(rec, group.root, scenario.robot, 0.0, scenario.duration)
+
+
+def live_observers(
+    session: LiveSession,
+    runs: Sequence[tuple[Scenario, str]],
+    *,
+    block_s: float = BLOCK_S,
+    min_wall_s: float = MIN_WALL_S,
+) -> list[LiveObserver]:
+    """Observers streaming several runs into one session at once, one a run, as they go.
+
+    One blueprint for all; runs of one scenario share its scene and are overlaid in its
+    panels, each under its prefix (as :func:`wmr_mj.viz.write_recording` lays them out).
+
+    Args:
+        session: the open live stream.
+        runs: ``(scenario, controller)`` of each run.
+        block_s: simulated seconds between the loop's calls.
+        min_wall_s: wall seconds between two sends of one run.
+    """
+    from ..sim import Run
+
+    skeletons = [Run(s, c, reference_trace(s)) for s, c in runs]
+    groups = plan(skeletons)
+    shown = {slot.prefix: LIVE_CHANNELS for g in groups for slot in g.slots}
+    session.rec.send_blueprint(build_blueprint(groups, shown, {}))
+    name = "; ".join(f"{g.name}: " + ", ".join(s.run.controller for s in g.slots) for g in groups)
+    session.rec.send_recording_name(f"{name} (live)")
+    where: dict[int, tuple[ScenarioGroup, RunSlot]] = {}
+    for group in groups:
+        log_scene(session.rec, group)
+        for slot in group.slots:
+            where[id(slot.run)] = (group, slot)
+    return [
+        LiveObserver(
+            session, s, c, block_s=block_s, min_wall_s=min_wall_s, layout=where[id(skeleton)]
+        )
+        for (s, c), skeleton in zip(runs, skeletons, strict=True)
+    ]
