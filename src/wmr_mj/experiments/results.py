@@ -1,12 +1,12 @@
 """Ensemble comparisons: run every member with every controller, and the compare JSON.
 
-:func:`run_ensembles` cuts the work into fixed chunks (members of any scenario and controller
-that share a model structure, member by member: every scenario's and controller's member 0
-first), hands them to an :class:`~wmr_mj.experiments.engine.Engine`, and
-collects per member its metrics (and, when asked, its path and the nominal member's full
-run). :func:`compare_results` turns the members' metrics into the JSON of
-``docs/design.md``: per scenario and controller the nominal member's metrics at the top,
-``members``, ``summary`` and ``paired`` (against every other controller of the scenario).
+:func:`run_ensembles` cuts the work into fixed chunks (:func:`work_chunks`: members of any
+scenario and controller that share a model structure, controller by controller), hands them
+to an :class:`~wmr_mj.experiments.engine.Engine`, and collects per member its metrics (and,
+when asked, its path and the nominal member's full run). :func:`compare_results` turns the
+members' metrics into the JSON of ``docs/design.md``: per scenario and controller the nominal
+member's metrics at the top, ``members``, ``summary`` and ``paired`` (against every other
+controller of the scenario).
 """
 
 from __future__ import annotations
@@ -135,7 +135,7 @@ def run_ensembles(
         keep_nominal: keep member 0's full run (for its recording).
         on_done: called as ``on_done(chunks done, chunks in all)`` as chunks finish.
         watch: observers for each nominal member (member 0 of a scenario with a controller),
-            e.g. a live stream: the chunks holding them run in this process, while the
+            e.g. a live stream: they run in chunks of their own in this process, while the
             engine runs the others, and the observers see them as they run.
 
     Returns:
@@ -158,16 +158,10 @@ def run_ensembles(
     for c in controllers:
         registry.get(c)
     expanded = [ensemble(s, members) for s in scenarios]
-    # every (scenario, controller, member), member by member: each chunk's members share a
-    # structure, and the nominal members come first
     labels = [
-        (si, c, k)
-        for k in range(max(len(e) for e in expanded))
-        for si, group in enumerate(expanded)
-        if k < len(group)
-        for c in controllers
+        (si, c, k) for c in controllers for si, e in enumerate(expanded) for k in range(len(e))
     ]
-    parts = grouped_chunks([structure_key(expanded[si][k]) for si, _, k in labels], chunk)
+    parts = work_chunks(labels, [expanded[si][k] for si, _, k in labels], chunk, watch is not None)
     jobs = [
         Chunk(
             tuple(expanded[labels[i][0]][labels[i][2]] for i in part),
@@ -189,6 +183,33 @@ def run_ensembles(
         for c in controllers:
             out[name][c] = sorted(per[(si, c)], key=lambda r: r.member)
     return out
+
+
+def work_chunks(
+    labels: Sequence[tuple[Any, str, int]],
+    scenarios: Sequence[Scenario],
+    size: int,
+    nominal_apart: bool = False,
+) -> list[list[int]]:
+    """Cut members into fixed chunks of ``size`` that share a model structure.
+
+    Args:
+        labels: ``(scenario or point, controller, member)`` of each member, controller by
+            controller (a chunk then holds few controllers, each a large batch).
+        scenarios: each member's scenario.
+        size: members a chunk; fixed by the command, never by the workers.
+        nominal_apart: the nominal members (member 0) in chunks of their own, first.
+
+    Returns:
+        Each chunk's indices into ``labels``.
+    """
+    keys = [
+        (nominal_apart and lab[2] == 0, structure_key(s))
+        for lab, s in zip(labels, scenarios, strict=True)
+    ]
+    order = sorted(range(len(labels)), key=lambda i: not keys[i][0])  # stable: nominal first
+    parts = grouped_chunks([keys[i] for i in order], size)
+    return [[order[j] for j in part] for part in parts]
 
 
 Watch = Callable[[Scenario, str], Sequence[Any]]

@@ -1,7 +1,7 @@
 """Sweeps: a grid of scenario overrides, each point an ensemble run with every controller.
 
 The work is cut into fixed batches (``chunk`` members that share a model structure, of any
-grid points and controllers, member by member), the same for every engine and worker count,
+grid points and controllers, controller by controller), the same for every engine and worker count,
 so one command gives one set of numbers wherever it runs. An engine maps :func:`run_batch`
 over the batches; finished batches go to the resume cache as they arrive. The result is the
 sweep JSON of ``design.md``: ``{"axes": {key: values}, "points": [{"overrides": {...},
@@ -16,13 +16,12 @@ from dataclasses import dataclass
 from typing import Any
 
 from ..errors import InputError
-from ..plants import structure_key
 from ..scenario import Scenario
 from .cache import Cache, cache_key
-from .engine import CHUNK, Engine, check_memory, chunks, grouped_chunks
+from .engine import CHUNK, Engine, check_memory, chunks
 from .ensemble import ensemble
 from .grid import Axis, points, validate
-from .results import Chunk, compare_results, simulate_chunk
+from .results import Chunk, compare_results, simulate_chunk, work_chunks
 
 UNTIMED = ("wall_time_s",)
 """Metrics a sweep leaves empty (``null``): they measure the machine, not the controller."""
@@ -97,13 +96,9 @@ def plan(
     chunks(0, chunk)  # checks the size
     ensembles = tuple(tuple(ensemble(s, members)) for s in loaded)
     labels = [
-        (p, c, k)
-        for k in range(max(len(e) for e in ensembles))
-        for p, ens in enumerate(ensembles)
-        if k < len(ens)
-        for c in controllers
+        (p, c, k) for c in controllers for p, e in enumerate(ensembles) for k in range(len(e))
     ]
-    parts = grouped_chunks([structure_key(ensembles[p][k]) for p, _, k in labels], chunk)
+    parts = work_chunks(labels, [ensembles[p][k] for p, _, k in labels], chunk)
     batches = tuple(
         Batch(
             tuple(labels[i] for i in part),
