@@ -20,7 +20,7 @@ GRID = ["--grid", "terrain.patches[0].mu=0.05,0.6"]
 
 def _sweep(tmp_path, *extra, name="s"):
     argv = ["sweep", "wet_patch", *GRID, "--controllers", "paper_tc,uncompensated", *QUICK]
-    argv += ["--members", "3", "--chunk", "2"]  # chunks of members 0-1 and 2
+    argv += ["--members", "3", "--chunk", "2"]  # 12 members, in chunks of 2
     return main([*argv, "--json", str(tmp_path / f"{name}.json"), *extra])
 
 
@@ -35,8 +35,8 @@ def test_sweep_writes_the_json_the_table_and_a_png_per_metric(tmp_path, capsys):
     assert "| 0.05 | paper_tc |" in out and "| 0.6 | uncompensated |" in out
     assert (tmp_path / "s.md").read_text().startswith("# Sweep: wet_patch")
     assert len(list((tmp_path / "img").glob("wet_patch_*.png"))) == 6
-    # 2 points x 2 controllers x 2 chunks:
-    assert len(list((tmp_path / "s.cache").glob("*.json"))) == 8
+    # 2 points x 2 controllers x 3 members in chunks of 2, across points and controllers:
+    assert len(list((tmp_path / "s.cache").glob("*.json"))) == 6
     entry = data["points"][1]["results"]["wet_patch"]["paper_tc"]
     assert len(entry["members"]) == 3 and set(entry["summary"]["rms_position_error_m"]) >= {
         "mean",
