@@ -292,18 +292,18 @@ def test_sigterm_to_the_parent_alone_stops_its_workers(tmp_path, wmr_mj_exe):
 
 
 @pytest.fixture(scope="module")
-def compiled_env(tmp_path_factory):
+def compiled_env(tmp_path_factory, wmr_mj_exe):
     """The environment of an installed command: byte code cached (pip compiles it)."""
     env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
     env.update(MUJOCO_GL="egl", PYTHONPYCACHEPREFIX=str(tmp_path_factory.mktemp("pycache")))
-    subprocess.run([WMR_MJ, "list"], env=env, capture_output=True, check=True, timeout=120)
+    subprocess.run([wmr_mj_exe, "list"], env=env, capture_output=True, check=True, timeout=120)
     return env
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("delay", [0.05, 0.075, 0.1])
 def test_sigint_in_the_first_tenth_of_a_second_is_exit_130_without_a_traceback(
-    delay, compiled_env, tmp_path
+    delay, compiled_env, tmp_path, wmr_mj_exe
 ):
     # The moments count from the end of the interpreter's own start-up (its `site` import,
     # which Python reports under PYTHONPROFILEIMPORTTIME): before it no line of the program
@@ -311,7 +311,7 @@ def test_sigint_in_the_first_tenth_of_a_second_is_exit_130_without_a_traceback(
     # cli and cli.main, see the next test), no longer after importing every command (over
     # 0.12 s, which these moments fell into).
     proc = subprocess.Popen(
-        [WMR_MJ, "run", "dry_circle", "--set", "duration=200", "--no-rrd"],
+        [wmr_mj_exe, "run", "dry_circle", "--set", "duration=200", "--no-rrd"],
         cwd=tmp_path,
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,

@@ -167,7 +167,9 @@ def test_compare_streams_each_controller_under_its_prefix(
     assert (tmp_path / "file.rrd").stat().st_size > 0
 
 
-def test_compare_streams_the_nominal_members_while_they_run(tmp_path):
+def test_compare_streams_the_nominal_members_while_they_run(
+    tmp_path, short, grpc_server, wait_stable
+):
     """``compare --connect``: the nominal runs arrive block by block as they run, each
     controller under its prefix, while the other members' chunks go to the workers."""
     from wmr_mj.experiments.engine import LocalEngine

@@ -62,9 +62,7 @@ def trace_format(label: str, path: str | os.PathLike[str]) -> str:
 
 
 def _columns(run: Run) -> list[str]:
-    from .trace import CHANNELS
-
-    return [c for c in CHANNELS if c in run.trace]
+    return list(run.trace)  # the trace's own order: that of CHANNELS
 
 
 def to_arrow(run: Run) -> pa.Table:
