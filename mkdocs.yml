@@ -44,7 +44,10 @@ nav:
   - Controllers: controllers.md
   - Comparisons and statistics: comparisons.md
   - Sweeps: sweeps.md
+  - Tuning: tuning.md
   - Watching a run: watching.md
+  - Traces out: traces.md
+  - Gymnasium: gym.md
   - CLI reference: cli.md
   - Physics: physics.md
   - The paper reproduced: paper-reproduction.md

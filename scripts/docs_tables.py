@@ -182,6 +182,8 @@ def _relations() -> dict[str, list[str]]:
     base = from_dict({}, FILE)
     out: dict[str, list[str]] = {}
     for check in table:
+        if not isinstance(check, checks.Check):
+            continue  # a Rule raises its own message: the probes of each key find it
         text = check.expected
         if callable(text):
             try:
@@ -267,7 +269,7 @@ _NOT_TOML = {"source", "true_robot", "member"}
 def scenario_keys() -> str:
     """Every key of a scenario file, table by table (``--set`` takes the same dotted keys)."""
     from wmr_mj import controllers
-    from wmr_mj.experiments.ensemble import EnsembleParams
+    from wmr_mj.config.ensemble import EnsembleParams
     from wmr_mj.plants.ideal import IdealPlantParams
     from wmr_mj.plants.mujoco import MujocoParams
     from wmr_mj.plants.terrain import Patch, Terrain
