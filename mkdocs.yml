@@ -49,6 +49,7 @@ nav:
   - Traces out: traces.md
   - Gymnasium: gym.md
   - CLI reference: cli.md
+  - Input checks and layers: checks.md
   - Physics: physics.md
   - The paper reproduced: paper-reproduction.md
   - Results: results.md
