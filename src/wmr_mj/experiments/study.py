@@ -162,7 +162,9 @@ def tell(
     trial.set_user_attr("ratios", dict(ratios))
     trial.set_user_attr("infeasible_members", bad)
     if kind == "tpe":
-        trial.set_constraint("infeasible_members", float(bad))  # <= 0: feasible
+        with warnings.catch_warnings():  # set before an interruption: the same value again
+            warnings.filterwarnings("ignore", message=".*constraint.*already set")
+            trial.set_constraint("infeasible_members", float(bad))  # <= 0: feasible
     if not np.isfinite(value):
         study.tell(trial, state=TrialState.FAIL)
     elif bad and kind != "tpe":
