@@ -326,3 +326,47 @@ def test_a_study_on_dask_equals_the_local_one():
     ):
         on_dask = _small(engine=engine)
     _same(local.json, on_dask.json)
+
+
+@pytest.mark.slow
+def test_ctrl_c_exits_130_and_leaves_a_study_resume_finishes(tmp_path):
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    import optuna
+
+    entry = "import sys; from wmr_mj.cli.entry import main; sys.exit(main())"
+    argv = [sys.executable, "-c", entry, "tune", "dry_circle"]
+    argv += ["--controller", "kanayama_pi", "--space", "kp=log:0.1:20", "--trials", "8"]
+    argv += ["--members", "2", "--judge-members", "0", "--generation", "2", *QUICK_ARGS]
+    argv += ["--workers", "1", "--json", str(tmp_path / "s.json")]
+    url = f"sqlite:///{tmp_path / 's.optuna.db'}"
+    env = {**os.environ, "MUJOCO_GL": "egl"}
+    proc = subprocess.Popen(
+        argv,
+        env=env,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
+    deadline = time.monotonic() + 120
+    running = []
+    while not running and time.monotonic() < deadline and proc.poll() is None:
+        time.sleep(0.2)
+        names = optuna.get_all_study_names(url) if (tmp_path / "s.optuna.db").exists() else []
+        if names:
+            study = optuna.load_study(study_name=names[0], storage=url)
+            running = [t for t in study.trials if t.state.name == "RUNNING"]
+    proc.send_signal(signal.SIGINT)
+    assert proc.wait(timeout=60) == 130
+    assert "interrupted" in proc.stderr.read().decode()
+    study = optuna.load_study(study_name=names[0], storage=url)
+    assert all(t.state.name in ("COMPLETE", "RUNNING") for t in study.trials)
+    assert subprocess.run([*argv, "--resume"], env=env, capture_output=True).returncode == 0
+    whole = [*argv[:-1], str(tmp_path / "w.json")]
+    assert subprocess.run(whole, env=env, capture_output=True).returncode == 0
+    resumed, uninterrupted = (json.loads((tmp_path / n).read_text()) for n in ("s.json", "w.json"))
+    _same(resumed, uninterrupted)
