@@ -340,8 +340,8 @@ def test_ctrl_c_exits_130_and_leaves_a_study_resume_finishes(tmp_path):
 
     entry = "import sys; from wmr_mj.cli.entry import main; sys.exit(main())"
     argv = [sys.executable, "-c", entry, "tune", "dry_circle"]
-    argv += ["--controller", "kanayama_pi", "--space", "kp=log:0.1:20", "--trials", "8"]
-    argv += ["--members", "2", "--judge-members", "0", "--generation", "2", *QUICK_ARGS]
+    argv += ["--controller", "kanayama_pi", "--space", "kp=log:0.1:20", "--trials", "12"]
+    argv += ["--members", "3", "--judge-members", "0", "--generation", "4", *QUICK_ARGS]
     argv += ["--workers", "1", "--json", str(tmp_path / "s.json")]
     url = f"sqlite:///{tmp_path / 's.optuna.db'}"
     env = {**os.environ, "MUJOCO_GL": "egl"}
