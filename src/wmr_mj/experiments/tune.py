@@ -96,7 +96,7 @@ def _run(
 ) -> list[dict[str, Any]]:
     """Every scenario's metrics, run in fixed chunks of consecutive scenarios."""
     jobs = [
-        Chunk(scenarios=tuple(scenarios[i] for i in part), controller=controller)
+        Chunk(scenarios=tuple(scenarios[i] for i in part), controllers=controller)
         for part in chunks(len(scenarios), chunk)
     ]
     check_memory([j.scenarios for j in jobs], engine)
