@@ -217,9 +217,10 @@ def main() -> None:
     )
     policy.save(args.out)
     print(f"wrote {args.out}; judge it on members it never met:")
+    names = ",".join(dict.fromkeys(["policy", residual or "paper", "paper", "uncompensated"]))
     print(
-        f"  wmr-mj compare {args.scenario} --controllers policy,{residual or 'paper'},"
-        f"uncompensated --members 32 --set 'controller.policy.path=\"{args.out}\"'"
+        f"  wmr-mj compare {args.scenario} --controllers {names} --members 32 "
+        f"--set 'controller.policy.path=\"{args.out}\"'"
     )
 
 
