@@ -36,7 +36,8 @@ def test_a_tiny_sweep_writes_its_files_and_resumes_from_the_cache(tmp_path, caps
         {"terrain.patches[0].mu": 0.6},
     ]
     assert (tmp_path / "s.md").read_text().startswith("# Sweep: wet_patch")
-    assert len(list((tmp_path / "s.cache").glob("*.json"))) == 2
+    # one chunk: both points' members share a model structure, so one batch holds them
+    assert len(list((tmp_path / "s.cache").glob("*.json"))) == 1
     (tmp_path / "s.json").unlink()
     assert main([*argv, "--resume"]) == 0
     assert (tmp_path / "s.json").read_bytes() == first
