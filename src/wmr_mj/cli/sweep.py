@@ -11,7 +11,6 @@ measured rate (in the JSON and the table), not a failure of the command.
 from __future__ import annotations
 
 import argparse
-import os
 from pathlib import Path
 from typing import Any
 
@@ -21,6 +20,7 @@ from .common import (
     add_params_arg,
     check_folder,
     check_outputs,
+    engine_from_args,
     progress,
     scenario_overrides,
     to_json,
@@ -36,22 +36,6 @@ def _controllers(text: str | None) -> list[str]:
     if not names:
         raise InputError(f"--controllers {text!r}: expected names like paper,uncompensated")
     return names
-
-
-def _engine(args: argparse.Namespace) -> Any:
-    """The engine the flags name; a Dask scheduler is reached here, before any run."""
-    from ..experiments.dask_engine import ENV_SCHEDULER, DaskEngine
-
-    address = args.scheduler or os.environ.get(ENV_SCHEDULER) or None
-    if address is None:
-        from ..experiments.pool import LocalEngine
-
-        return LocalEngine(args.workers)
-    if args.workers is not None:
-        raise InputError(
-            f"--workers: goes with the local engine; the Dask cluster at {address} has its own"
-        )
-    return DaskEngine(address)
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
@@ -89,7 +73,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     assert json_path is not None
     cache_folder = json_path.with_name(f"{json_path.stem}.cache")
     check_folder("--json (its cache folder)", cache_folder)
-    engine = _engine(args)
+    engine = engine_from_args(args)
     try:
         with progress(f"sweep {name}") as report_fraction:
             data = sweep.run(

@@ -12,7 +12,6 @@ has a feasible best trial, 1 when no trial is feasible. The library is
 from __future__ import annotations
 
 import argparse
-import os
 import shlex
 import sys
 from pathlib import Path
@@ -26,26 +25,12 @@ from .common import (
     add_params_arg,
     check_folder,
     check_outputs,
+    engine_from_args,
     fmt,
     progress,
     scenario_overrides,
     to_json,
 )
-
-
-def _engine(args: argparse.Namespace) -> Any:
-    """The engine the flags name; a Dask scheduler is reached here, before any run."""
-    from ..experiments.dask_engine import ENV_SCHEDULER, DaskEngine
-    from ..experiments.engine import LocalEngine
-
-    address = args.scheduler or os.environ.get(ENV_SCHEDULER) or None
-    if address is None:
-        return LocalEngine(args.workers)
-    if args.workers is not None:
-        raise InputError(
-            f"--workers: goes with the local engine; the Dask cluster at {address} has its own"
-        )
-    return DaskEngine(address)
 
 
 def _storage(args: argparse.Namespace, outputs: list[Path | None]) -> str | None:
@@ -92,7 +77,7 @@ def cmd_tune(args: argparse.Namespace) -> int:
         inputs,
     )
     storage = _storage(args, [json_path, report, params_out])
-    engine = _engine(args)
+    engine = engine_from_args(args)
     try:
         with progress("tune") as bar:
             result = tune(
