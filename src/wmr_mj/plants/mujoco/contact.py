@@ -21,8 +21,9 @@ import numpy as np
 from ... import ops
 from ...ops import Value
 from .. import tire
+from .lanes import col
 from .params import SLIP_GUARD, MujocoParams
-from .state import SIDES, BodyState
+from .state import BodyState
 
 
 class TyreLaw:
@@ -44,17 +45,17 @@ class TyreLaw:
     ) -> None:
         self.kind = kind
 
-        def col(key: str) -> np.ndarray:
+        def column(key: str) -> np.ndarray:
             return np.array([[getattr(p, key)] for p in params], dtype=float)
 
-        self.c_k, self.c_a = col("tire_slip_stiffness"), col("tire_cornering_stiffness")
-        self.sig_x, self.sig_y = col("tire_relaxation_x"), col("tire_relaxation_y")
-        zeta = col("tire_damping_ratio")
+        self.c_k, self.c_a = column("tire_slip_stiffness"), column("tire_cornering_stiffness")
+        self.sig_x, self.sig_y = column("tire_relaxation_x"), column("tire_relaxation_y")
+        zeta = column("tire_damping_ratio")
         # Critical damping 2 sqrt(k m_eff) with k = c F_z / sigma: the sqrt(F_z)-free part.
         self.damp_x = 2.0 * zeta * np.sqrt(self.c_k / self.sig_x * spin_mass[:, None])
         self.damp_y = 2.0 * zeta * np.sqrt(self.c_a / self.sig_y * 0.5 * mass[:, None])
-        self.C_x, self.E_x = col("mf_C_x"), col("mf_E_x")
-        self.C_y, self.E_y = col("mf_C_y"), col("mf_E_y")
+        self.C_x, self.E_x = column("mf_C_x"), column("mf_E_x")
+        self.C_y, self.E_y = column("mf_C_y"), column("mf_E_y")
         self.peak_args: tuple[Any, Any] = tire.mf_peak_args(self.C_x, self.E_x, self.C_y, self.E_y)
 
     def member(self, i: int) -> TyreLaw:
@@ -168,69 +169,74 @@ def world_wrench(
 
 
 class TireContact:
-    """The tyre model of B members (one kind; each member its own parameters).
+    """The tyre model of a member set (one kind; each member its own parameters), over lanes.
 
     Args:
-        law: the members' :class:`TyreLaw` (on (B, 1) arrays).
+        law: the members' :class:`TyreLaw` (on (B, 1) arrays, or floats for a lone member).
+        lanes: how the members' per-wheel quantities are held (:mod:`.lanes`).
 
     Attributes:
         law: as given.
-        ux, uy: the contact patches' longitudinal and lateral deformation, (B, 2) m.
+        ux, uy: the contact patches' longitudinal and lateral deformation, per wheel, m.
     """
 
-    def __init__(self, law: TyreLaw) -> None:
+    def __init__(self, law: TyreLaw, lanes: Any) -> None:
         self.law = law
-        n = len(law.c_k)
-        self.ux = np.zeros((n, 2))
-        self.uy = np.zeros((n, 2))
+        self._lanes = lanes
+        self.sides = lanes.sides
+        self.ux = lanes.zeros()
+        self.uy = lanes.zeros()
 
     def step(
         self,
         body: BodyState,
-        psi: np.ndarray,
-        r: np.ndarray,
-        fz: np.ndarray,
-        mu: np.ndarray,
+        psi: list[Value],
+        r: Value,
+        fz: list[Value],
+        mu: list[Value],
         dt: float,
-        members: np.ndarray,
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        on: Value,
+        rows: list[Any],
+    ) -> tuple[list[Value], list[Value]]:
         """Advance the deformations one physics step; the forces to apply during it.
+
+        Per-wheel arguments and results are lanes (:mod:`.lanes`).
 
         Args:
             body: the chassis state now.
-            psi: wheel speeds relative to the chassis, (B, 2) rad/s.
-            r: wheel radii, (B,) m.
-            fz: normal loads (previous step's), (B, 2) N.
-            mu: friction below each hub, (B, 2).
+            psi: wheel speeds relative to the chassis, rad/s.
+            r: wheel radii lined up with a lane (``col``), m.
+            fz: normal loads (previous step's), N.
+            mu: friction below each hub.
             dt: physics step, s.
-            members: (B,) bool, the members that step (the others keep their deformation).
+            on: the members that step (the others keep their deformation): True for all,
+                else (B, 1) bool.
+            rows: each lane's world wrench to fill for ``xfrc_applied`` of its wheel bodies,
+                ``row[c]`` component ``c`` (the force at the floor point below the hub, and
+                the moment of its offset from the hub).
 
         Returns:
-            ``(F_x, F_y, wrench)``: the forces along and across each wheel's heading (B, 2) N,
-            and the world wrench ``(B, 2, 6)`` for ``xfrc_applied`` of each wheel body (force
-            at the floor point below the hub, and the moment of its offset from the hub).
+            ``(F_x, F_y)``: the forces along and across each wheel's heading, N.
         """
         fx, fy = body.floor_heading()
-        V_x, V_y = body.hub_velocity(fx, fy, SIDES)
-        V_r = r[:, None] * (psi + body.spin[:, None])
-        ux, uy = self.ux, self.uy
-        with np.errstate(all="ignore"):  # members that diverged carry NaN; they stop anyway
-            ux_new, uy_new, F_x, F_y = patch_step(self.law, ux, uy, V_x, V_y, V_r, fz, mu, dt)
-        if members.all():
-            self.ux, self.uy = ux_new, uy_new
-        else:
-            keep = members[:, None]
-            self.ux = np.where(keep, ux_new, ux)
-            self.uy = np.where(keep, uy_new, uy)
-        wrench = np.zeros((*F_x.shape, 6))
-        w = world_wrench(F_x, F_y, fx[:, None], fy[:, None], body.hub_height(SIDES))
-        wrench[:, :, 0], wrench[:, :, 1], wrench[:, :, 3], wrench[:, :, 4] = w
-        return F_x, F_y, wrench
+        c_x, c_y, spin = col(fx), col(fy), col(body.spin)
+        law, ux, uy = self.law, self.ux, self.uy
+        F_x, F_y = [], []
+        for j, side in enumerate(self.sides):
+            V_x, V_y = body.hub_velocity(fx, fy, side)
+            V_r = r * (psi[j] + spin)
+            u_x, u_y, f_x, f_y = patch_step(law, ux[j], uy[j], V_x, V_y, V_r, fz[j], mu[j], dt)
+            ux[j], uy[j] = ops.where(on, u_x, ux[j]), ops.where(on, u_y, uy[j])
+            row = rows[j]
+            row[0], row[1], row[3], row[4] = world_wrench(f_x, f_y, c_x, c_y, body.hub_height(side))
+            F_x.append(f_x)
+            F_y.append(f_y)
+        return F_x, F_y
 
-    def reset(self) -> None:
-        """Relax every patch (after settling)."""
-        self.ux[:] = 0.0
-        self.uy[:] = 0.0
+    def relax(self, i: int) -> None:
+        """Relax member ``i``'s patches (after settling)."""
+        self._lanes.clear(self.ux, i)
+        self._lanes.clear(self.uy, i)
 
 
 def check_stiffness(params: MujocoParams, spin_mass: float, mass: float, physics_dt: float) -> str:

@@ -13,31 +13,36 @@ single steps would add them.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import mujoco
 import numpy as np
 
+from ... import ops
 from .contact import TireContact
 from .friction import FrictionSampler
+from .lanes import Lane
 from .model import HISTORY
-from .state import SIDES
 from .worlds import Worlds
 
 
 class PeriodStepper:
-    """Steps the members of a batch (see the module's docstring).
+    """Steps the members of a batch, or a lone member on floats (see the module's docstring).
 
     Args:
         worlds: the members' models and data.
+        lanes: how their per-wheel quantities are held (:mod:`.lanes`).
         friction: the friction below their wheels.
         contact: the tyre model, or None for MuJoCo's Coulomb contact.
         physics_dt: physics step, s.
-        r: wheel radii, (B,) m.
+        r: wheel radii lined up with a lane (``col``), m.
 
     Attributes:
-        normal: period means of the wheels' normal loads, (B, 2) N.
-        hit: whether a wheel touched the floor during the period, (B, 2).
-        forces: period means of each wheel's tyre force ``(F_x, F_y)``, (B, 2, 2) N.
+        normal: period means of the wheels' normal loads, per wheel, N.
+        hit: whether a wheel touched the floor during the period, per wheel.
+        forces_x, forces_y: period means of each wheel's tyre force along and across its
+            heading, per wheel, N.
+        mu: under a tyre model, the friction below each hub at the last step.
         caution: a period is tried whole when a hub's headroom exceeds this many times its
             last period's travel (plus 0.1 mm); 0 tries every period whole (tests force
             rollbacks).
@@ -50,175 +55,159 @@ class PeriodStepper:
     def __init__(
         self,
         worlds: Worlds,
+        lanes: Any,
         friction: FrictionSampler,
         contact: TireContact | None,
         physics_dt: float,
-        r: np.ndarray,
+        r: Any,
     ) -> None:
-        self.worlds, self.friction, self.contact = worlds, friction, contact
+        self.worlds, self.lanes, self.friction, self.contact = worlds, lanes, friction, contact
         self.physics_dt = physics_dt
         self._r = r
         n = self._size = len(worlds.models)
         self.patchy = not bool(friction.uniform.all())
-        self.normal = np.zeros((n, 2))
-        self.hit = np.zeros((n, 2), dtype=bool)
-        self.forces = np.zeros((n, 2, 2))
-        self._fz = np.zeros((n, 2))
+        self._uniform = friction.uniform.tolist()
+        self.normal, self.hit = lanes.zeros(), lanes.falses()
+        self.forces_x, self.forces_y = lanes.zeros(), lanes.zeros()
+        self.mu = lanes.live_mu(friction)
+        self._fz = lanes.zeros()
         self.counts = {"whole": 0, "rolled_back": 0, "single": 0}
         self.caution = 3.0
         self.moved = np.full(n, math.inf)
 
-    def hubs_now(self) -> tuple[np.ndarray, np.ndarray]:
-        """Floor points below the hubs from the last gathered ``qpos``, (B, 2) each, m."""
-        return self.worlds.body().hubs(SIDES)
-
-    def resample(self, members: np.ndarray) -> None:
-        """Sample every wheel of ``members`` where its hub is now and write it into the model."""
-        ids = np.flatnonzero(members).tolist()
-        self.worlds.gather(ids)
-        hx, hy = self.hubs_now()
+    def resample(self, ids: list[int]) -> None:
+        """Sample every wheel of the members ``ids`` where its hub is now; write it in."""
+        L = self.lanes
+        L.gather(ids)
+        hx, hy = L.hub_arrays()
         self.friction.forget(ids)
         self.friction.sample(hx, hy, ids)
         for i in ids:
             for side in (0, 1):
                 self.worlds.set_mu(i, side, float(self.friction.mu[i, side]))
+        self.mu = L.live_mu(self.friction)
 
-    def run(self, n: int, members: np.ndarray) -> None:
-        """Take ``n`` physics steps for ``members`` (gathered); period means of loads, forces."""
-        w = self.worlds
-        ids = np.flatnonzero(members).tolist()
-        full = len(ids) == self._size
-        sums = np.zeros((self._size, 2))
-        hit = np.zeros((self._size, 2), dtype=bool)
-        fsum = np.zeros((self._size, 2, 2))
-        patchy = self.patchy and bool((members & ~self.friction.uniform).any())
+    def run(self, n: int, ids: list[int]) -> None:
+        """Take ``n`` physics steps of the members ``ids``; period means of loads, forces."""
+        L = self.lanes
+        on = L.mask(ids)
+        sums, hit = L.zeros(), L.falses()
+        fsum = (L.zeros(), L.zeros())
+        patchy = self.patchy and not all(self._uniform[i] for i in ids)
         if patchy:
-            start_x, start_y = self.hubs_now()
+            start_x, start_y = L.hub_arrays()
         done = 0
         while done < n:
             k = min(HISTORY, n - done)
             if done:
-                w.gather(ids)
+                L.gather(ids)
             if self.contact is None:
-                self._chunk_coulomb(k, members, ids, sums, hit, patchy)
+                self._chunk_coulomb(k, ids, sums, hit, patchy)
             else:
-                self._chunk_tire(k, members, ids, sums, hit, fsum)
+                with L.quiet():
+                    self._chunk_tire(k, ids, on if on is True else on[:, None], sums, hit, fsum)
             done += k
-        w.gather(ids)
-        if full:
-            self.normal, self.hit, self.forces = sums / n, hit, fsum / n
+        L.gather(ids)
+        if on is True:
+            self.normal, self.hit = [s / n for s in sums], hit
+            if self.contact is not None:
+                self.forces_x, self.forces_y = [f / n for f in fsum[0]], [f / n for f in fsum[1]]
         else:
-            self.normal[ids] = sums[ids] / n
-            self.hit[ids] = hit[ids]
-            self.forces[ids] = fsum[ids] / n
+            keep = on[:, None]
+
+            def kept(new: Lane, old: Lane) -> Lane:
+                return [np.where(keep, a, b) for a, b in zip(new, old, strict=True)]
+
+            self.normal = kept([s / n for s in sums], self.normal)
+            self.hit = kept(hit, self.hit)
+            self.forces_x = kept([f / n for f in fsum[0]], self.forces_x)
+            self.forces_y = kept([f / n for f in fsum[1]], self.forces_y)
         if patchy:
-            end_x, end_y = self.hubs_now()
+            end_x, end_y = L.hub_arrays()
             moved = np.hypot(end_x - start_x, end_y - start_y).max(axis=1) / n
             self.moved[ids] = moved[ids]
 
-    def _chunk_coulomb(
-        self,
-        k: int,
-        members: np.ndarray,
-        ids: list[int],
-        sums: np.ndarray,
-        hit: np.ndarray,
-        patchy: bool,
-    ) -> None:
-        fr, w = self.friction, self.worlds
-        fast, fast_ids, slow_ids = members, ids, []
+    def _chunk_coulomb(self, k: int, ids: list[int], sums: Lane, hit: Lane, patchy: bool) -> None:
+        fr, w, uniform = self.friction, self.worlds, self._uniform
+        fast, slow = ids, []
         if patchy:
             # Whole periods where no hub can reach a patch edge: ground without patches, or
             # headroom well beyond the last period's travel (checked afterwards from the hub
             # histories, rolled back and redone step by step if a hub did get that far).
-            hx, hy = self.hubs_now()
+            hx, hy = self.lanes.hub_arrays()
             room = fr.headroom(hx, hy).min(axis=1) > self.caution * (k * self.moved + 1e-4)
-            fast = members & (fr.uniform | room)
-            fast_ids = np.flatnonzero(fast).tolist()
-            slow_ids = np.flatnonzero(members & ~fast).tolist()
+            ok = room.tolist()
+            fast = [i for i in ids if uniform[i] or ok[i]]
+            slow = [i for i in ids if not (uniform[i] or ok[i])]
         step, models, datas = mujoco.mj_step, w.models, w.datas
-        uniform = fr.uniform
-        for i in fast_ids:
-            if not uniform[i]:
+        for i in fast:
+            if patchy and not uniform[i]:
                 w.save(i)
             step(models[i], datas[i], k)
-        w.gather_history(fast_ids)
-        order = w.last_steps(k)
         if patchy:
-            rolled = 0
-            check = [i for i in fast_ids if not uniform[i]]
+            check = [i for i in fast if not uniform[i]]
             if check:
-                px, py = w.hub_history(check, order[check])
-                for i, ok in zip(check, fr.stayed(px, py, check).tolist(), strict=True):
-                    if not ok:
-                        w.restore(i)
-                        fast[i] = False
-                        slow_ids.append(i)
-                        rolled += 1
-            self.counts["rolled_back"] += rolled
-            self.counts["whole"] += len(fast_ids) - rolled
-            self.counts["single"] += len(slow_ids)
-        touch = w.touch_history(order)
-        every = len(fast_ids) == self._size and not slow_ids
-        for j in range(k):  # in time order, as the sums of single steps would add up
-            f = touch[:, :, j] if every else np.where(fast[:, None], touch[:, :, j], 0.0)
-            sums += f
-            hit |= f > 0.0
-        if slow_ids:
-            slow = np.zeros(self._size, dtype=bool)
-            slow[slow_ids] = True
-            self._one_by_one(k, slow, sorted(slow_ids), sums, hit)
+                w.gather_history(check)
+                px, py = w.hub_history(check, w.last_steps(k)[check])
+                stayed = fr.stayed(px, py, check).tolist()
+                rolled = [i for i, ok in zip(check, stayed, strict=True) if not ok]
+                for i in rolled:
+                    w.restore(i)
+                fast = [i for i in fast if i not in rolled]
+                slow = sorted(slow + rolled)
+                self.counts["rolled_back"] += len(rolled)
+            self.counts["whole"] += len(fast)
+            self.counts["single"] += len(slow)
+        lanes = range(len(sums))
+        for f in self.lanes.period_loads(k, fast):  # in time order, as single steps add up
+            for j in lanes:
+                sums[j] += f[j]
+                hit[j] |= f[j] > 0.0
+        if slow:
+            self._one_by_one(k, slow, sums, hit)
 
-    def _one_by_one(
-        self, k: int, members: np.ndarray, ids: list[int], sums: np.ndarray, hit: np.ndarray
-    ) -> None:
+    def _one_by_one(self, k: int, ids: list[int], sums: Lane, hit: Lane) -> None:
         """``k`` single physics steps, friction sampled and written before each."""
-        w = self.worlds
+        L, w, fr = self.lanes, self.worlds, self.friction
         step, models, datas = mujoco.mj_step, w.models, w.datas
-        w.gather(ids)  # after a rollback
-        on = members[:, None]
+        L.gather(ids)  # after a rollback
+        on = L.mask(ids)
+        keep = on if on is True else on[:, None]
         for _ in range(k):
-            hx, hy = self.hubs_now()
-            changed = self.friction.sample(hx, hy, ids)
+            hx, hy = L.hub_arrays()
+            changed = fr.sample(hx, hy, ids)
             for i in ids:
                 for side in np.flatnonzero(changed[i]).tolist():
-                    w.set_mu(i, side, float(self.friction.mu[i, side]))
+                    w.set_mu(i, side, float(fr.mu[i, side]))
                 step(models[i], datas[i])
-            w.gather(ids)
-            f = np.where(on, w.S[:, w.touch], 0.0)
-            sums += f
-            hit |= f > 0.0
+            L.gather(ids)
+            for j, f in enumerate(L.touch()):
+                f = ops.where(keep, f, 0.0)
+                sums[j] += f
+                hit[j] |= f > 0.0
 
     def _chunk_tire(
-        self,
-        k: int,
-        members: np.ndarray,
-        ids: list[int],
-        sums: np.ndarray,
-        hit: np.ndarray,
-        fsum: np.ndarray,
+        self, k: int, ids: list[int], on: Any, sums: Lane, hit: Lane, fsum: tuple[Lane, Lane]
     ) -> None:
-        """``k`` physics steps with the tyre model's forces, computed for the batch each step."""
-        assert self.contact is not None
-        w = self.worlds
-        step, models, datas = mujoco.mj_step, w.models, w.datas
-        on = members[:, None]
-        fz = np.where(on, w.S[:, w.touch], self._fz)
+        """``k`` physics steps with the tyre model's forces, computed for all members each step."""
+        L, contact, fr = self.lanes, self.contact, self.friction
+        assert contact is not None
+        r, dt, patchy = self._r, self.physics_dt, self.patchy
+        rows, lanes = L.wrench_rows(), range(len(sums))
+        fsum_x, fsum_y = fsum
+        mu = self.mu
+        fz = [ops.where(on, f, old) for f, old in zip(L.touch(), self._fz, strict=True)]
         for _ in range(k):
-            if self.patchy:
-                hx, hy = self.hubs_now()
-                self.friction.sample(hx, hy, ids)
-            F_x, F_y, wrench = self.contact.step(
-                self.worlds.body(), w.V[:, w.wheel_v], self._r, fz, self.friction.mu,
-                self.physics_dt, members,
-            )  # fmt: skip
-            for i in ids:
-                w.set_wrench(i, wrench[i])
-                step(models[i], datas[i])
-            w.gather(ids)
-            fz = np.where(on, w.S[:, w.touch], fz)
-            sums += fz
-            hit |= fz > 0.0
-            fsum[:, :, 0] += F_x
-            fsum[:, :, 1] += F_y
-        self._fz = fz
+            body = L.body()
+            if patchy:
+                mu = L.sample_mu(fr, body, ids)
+            F_x, F_y = contact.step(body, L.wheel_speeds(), r, fz, mu, dt, on, rows)
+            L.step_wrenched(ids)
+            L.gather(ids)
+            fz = [ops.where(on, f, old) for f, old in zip(L.touch(), fz, strict=True)]
+            for j in lanes:
+                sums[j] += fz[j]
+                hit[j] |= fz[j] > 0.0
+                fsum_x[j] += F_x[j]
+                fsum_y[j] += F_y[j]
+        self._fz, self.mu = fz, mu
