@@ -3,9 +3,11 @@
 Modules by concern: :mod:`.params` (settings), :mod:`.model` (the MjSpec), :mod:`.state`
 (rotation, hubs and their velocities from ``qpos`` / ``qvel``), :mod:`.friction` (friction
 sampled below the hubs), :mod:`.contact` (tyre forces), :mod:`.motor` (saturation and the
-torque-speed line), :mod:`.worlds` (the members' models and data), :mod:`.stepping` (a
-control period of physics steps), :mod:`.batch` (B robots together) and :mod:`.plant` (one
-robot, on floats). The physics behind them is in ``docs/physics.md``.
+torque-speed line), :mod:`.worlds` (the members' models and data), :mod:`.lanes` (their
+state as arrays, or as floats for one), :mod:`.stepping` (a control period of physics
+steps), :mod:`.robots` (members built, settled and stepped, on either), :mod:`.batch` (the
+batch's interface) and :mod:`.plant` (the lone robot's). The physics behind them is in
+``docs/physics.md``.
 """
 
 from ..terrain import patch_clearance

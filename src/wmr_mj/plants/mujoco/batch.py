@@ -10,7 +10,6 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from ...types import BatchMeasurement, BatchTruth
 from .robots import MujocoRobots
 from .worlds import Member
 
@@ -37,9 +36,7 @@ class BatchMujocoPlant(MujocoRobots):
         """``(tau_L, tau_R)`` each member's motors apply this control period, (B, 2) N m."""
         return self.worlds.torques()
 
-    def apply(self, tau_L: np.ndarray, tau_R: np.ndarray) -> None:
-        """Command wheel torques, (B,) N m each; saturated, a non-finite one replaced by 0."""
-        self.command(tau_L, tau_R)
+    apply = MujocoRobots.command
 
     def advance(self, dt: float, active: np.ndarray) -> None:
         """Integrate ``dt`` s for the ``active`` (B,) members; the motor limit at the start."""
@@ -47,11 +44,3 @@ class BatchMujocoPlant(MujocoRobots):
         ids = np.flatnonzero(np.asarray(active, dtype=bool)).tolist()
         if ids:
             self.step_period(n, ids)
-
-    def measure(self) -> BatchMeasurement:
-        """Ideal sensors of every member: pose, axle-centre velocity (world), gyro, encoders."""
-        return BatchMeasurement(*self.readings())
-
-    def truth(self) -> BatchTruth:
-        """Ground truth of every member (definitions in ``docs/physics.md``)."""
-        return BatchTruth(*self.truth_values())

@@ -15,12 +15,14 @@ import contextlib
 import math
 from collections.abc import Sequence
 from contextlib import AbstractContextManager
+from itertools import chain
 from typing import Any
 
 import mujoco
 import numpy as np
 
 from ...ops import Value
+from ...types import BatchMeasurement, BatchTruth, Measurement, Truth
 from .friction import FrictionSampler
 from .state import SIDES, BodyState, body_state
 from .worlds import Worlds
@@ -36,6 +38,9 @@ def col(x: Value) -> Value:
 
 class ArrayLanes:
     """B members' state as rows of the arrays :class:`~.worlds.Worlds` gathers.
+
+    Attributes:
+        sides: each lane's ``side`` (:data:`~.state.SIDES`).
 
     Args:
         worlds: the members' models and data.
@@ -85,9 +90,9 @@ class ArrayLanes:
         """Zero member ``i``'s wheels of a per-wheel quantity, in place."""
         lane[0][i] = 0.0
 
-    def flags(self, lane: Lane) -> Lane:
-        """A per-wheel flag as 1.0 / 0.0."""
-        return [lane[0].astype(float)]
+    def anywhere(self, lane: Lane) -> bool:
+        """Whether a per-wheel flag holds at any wheel of any member."""
+        return bool(lane[0].any())
 
     def mask(self, ids: Sequence[int]) -> Value:
         """True when ``ids`` are every member, else a (B,) bool array of them."""
@@ -151,10 +156,31 @@ class ArrayLanes:
         on = self.mask(ids)[:, None]
         return [[np.where(on, touch[:, :, j], 0.0)] for j in range(k)]
 
+    def measurement(self, t: float, body: BodyState, theta: Value) -> BatchMeasurement:
+        """The members' readings: pose and velocities given, encoders read here."""
+        w = self.worlds
+        phi, psi = w.Q[:, w.wheel_q], w.V[:, w.wheel_v]  # copies (fancy indexing)
+        return BatchMeasurement(
+            t, body.x, body.y, theta, body.vx, body.vy, body.oz,
+            phi[:, 0], phi[:, 1], psi[:, 0], psi[:, 1],
+        )  # fmt: skip
+
+    def truth(self, head: tuple[Any, ...], *wheels: Lane) -> BatchTruth:
+        """Ground truth: the chassis' fields ``head``, then per-wheel ones in the field order.
+
+        A contact flag (the fourth per-wheel quantity) becomes 1.0 / 0.0.
+        """
+        slip, mu, normal, hit, *rest = wheels
+        cols = [
+            a[0][:, j] for a in (slip, mu, normal, [hit[0].astype(float)], *rest) for j in (0, 1)
+        ]
+        return BatchTruth(*head, *cols)
+
     def finite(self) -> list[bool]:
         """Whether each member's ``qpos`` and ``qvel`` are finite."""
         w = self.worlds
-        return list((np.isfinite(w.Q).all(axis=1) & np.isfinite(w.V).all(axis=1)).tolist())
+        finite = np.asarray(np.isfinite(w.Q).all(axis=1) & np.isfinite(w.V).all(axis=1))
+        return list(finite.tolist())
 
     def live_mu(self, friction: FrictionSampler) -> Lane:
         """The sampler's friction below each wheel, kept up to date by its ``sample``."""
@@ -189,6 +215,9 @@ class ArrayLanes:
 
 class FloatLanes:
     """One member's state as Python floats, read from its data on demand.
+
+    Attributes:
+        sides: each lane's ``side``: +1.0 (left), -1.0 (right).
 
     Args:
         worlds: the member's model and data (a batch of one).
@@ -239,15 +268,15 @@ class FloatLanes:
 
     def columns(self, *lanes: Lane) -> list[Any]:
         """Each per-wheel quantity as its left and right wheel's values."""
-        return [v for lane in lanes for v in lane]
+        return list(chain.from_iterable(lanes))
 
     def clear(self, lane: Lane, i: int) -> None:
         """Zero both wheels of a per-wheel quantity, in place."""
         lane[:] = [0.0, 0.0]
 
-    def flags(self, lane: Lane) -> Lane:
-        """A per-wheel flag as bools."""
-        return lane
+    def anywhere(self, lane: Lane) -> bool:
+        """Whether a per-wheel flag holds at either wheel."""
+        return bool(lane[0] or lane[1])
 
     def mask(self, ids: Sequence[int]) -> Value:
         """True (the member steps whenever the plant does)."""
@@ -297,8 +326,11 @@ class FloatLanes:
 
     def wheel_speeds(self) -> Lane:
         """Wheel speeds relative to the chassis, rad/s."""
-        self.body()
-        v, (left, right) = self._v, self._wv
+        left, right = self._wv
+        if self._body is None:  # read just these (the start of a period needs no more)
+            qvel = self._data.qvel
+            return [float(qvel[left]), float(qvel[right])]
+        v = self._v
         return [v[left], v[right]]
 
     def touch(self) -> Lane:
@@ -314,6 +346,18 @@ class FloatLanes:
     def period_loads(self, k: int, ids: list[int]) -> Sequence[Sequence[float]]:
         """Normal loads over the last ``k`` steps, oldest first (none if ``ids`` is empty)."""
         return self.worlds.touch_loads(0, k) if ids else []
+
+    def measurement(self, t: float, body: BodyState, theta: Value) -> Measurement:
+        """The member's readings: pose and velocities given, encoders read here."""
+        q, v, (p_L, p_R), (w_L, w_R) = self._q, self._v, self._wq, self._wv
+        return Measurement(
+            t, body.x, body.y, theta, body.vx, body.vy, body.oz, q[p_L], q[p_R], v[w_L], v[w_R]
+        )
+
+    def truth(self, head: tuple[Any, ...], *wheels: Lane) -> Truth:
+        """Ground truth: the chassis' fields ``head``, then per-wheel ones in the field order."""
+        slip, mu, normal, hit, F_x, F_y, angle = wheels
+        return Truth(*head, *slip, *mu, *normal, *hit, *F_x, *F_y, *angle)
 
     def finite(self) -> list[bool]:
         """Whether the member's ``qpos`` and ``qvel`` are finite."""

@@ -189,12 +189,12 @@ class MujocoRobots:
         """Command wheel torques (N m, one a member); saturated, a non-finite one replaced by 0."""
         L, limit = self.lanes, self._limit
         cmd, bad = [], []
-        for tau in L.pair(tau_L, tau_R):
+        for tau in L.pair(tau_L, tau_R):  # (a loop: map() of a Python function costs twice)
             c, b = saturate(tau, limit)
             cmd.append(c)
             bad.append(b)
         self._cmd = cmd
-        if any(map(ops.any_true, bad)):
+        if L.anywhere(bad):
             bad_L, bad_R = L.columns(bad)
             given = zip(L.each(bad_L), L.each(bad_R), L.each(tau_L), L.each(tau_R), strict=True)
             for i, (left, right, t_L, t_R) in enumerate(given):
@@ -214,8 +214,9 @@ class MujocoRobots:
         """Take ``n`` physics steps of the members ``ids``; the motor limit at the start."""
         L = self.lanes
         L.invalidate()  # a lone member's data may have been edited
+        limit, psi0 = self._limit, self._psi0
         tau = [
-            torque_speed_limit(c, psi, self._limit, self._psi0)
+            torque_speed_limit(c, psi, limit, psi0)
             for c, psi in zip(self._cmd, L.wheel_speeds(), strict=True)
         ]
         L.set_torques(ids, tau)
@@ -237,56 +238,63 @@ class MujocoRobots:
 
     # ---------------------------------------------------------------- readings
 
-    def readings(self) -> tuple[Any, ...]:
-        """Ideal sensors in :class:`~wmr_mj.types.Measurement`'s field order, one a member.
+    def measure(self) -> Any:
+        """Ideal sensors: pose, axle-centre velocity (world), gyro, encoders.
 
-        Pose, axle-centre velocity (world), gyro, encoders; ``t`` the latest member's.
+        A :class:`~wmr_mj.types.Measurement` of floats, or a
+        :class:`~wmr_mj.types.BatchMeasurement` (``t`` the latest member's).
         """
-        L = self.lanes
-        body, steps = L.body(), self.steps
+        L, steps = self.lanes, self.steps
         latest = steps.max() if isinstance(steps, np.ndarray) else steps
-        return (
-            float(latest) * self.physics_dt, body.x, body.y, self._theta,
-            body.vx, body.vy, body.oz, *L.columns(L.wheel_angles(), L.wheel_speeds()),
-        )  # fmt: skip
+        return L.measurement(float(latest) * self.physics_dt, L.body(), self._theta)
 
-    def truth_values(self) -> tuple[Any, ...]:
-        """Ground truth in :class:`~wmr_mj.types.Truth`'s field order (``docs/physics.md``)."""
+    def truth(self) -> Any:
+        """Ground truth (``docs/physics.md``): a :class:`~wmr_mj.types.Truth` or a batch's."""
         L, st = self.lanes, self.stepper
         body, theta = L.body(), self._theta
         c, s = ops.cos(theta), ops.sin(theta)
         r, psi = self._r, L.wheel_speeds()
+        coulomb = self.contact is None
+        if coulomb:
+            fwx, fwy = L.contact_forces()
+            cc, cs = col(c), col(s)
+            F_x, F_y = [], []
+        else:
+            F_x, F_y = st.forces_x, st.forces_y  # the tyre model's, period means
         slip, angle = [], []
         for j, side in enumerate(L.sides):
             V_x, V_y = body.hub_velocity(c, s, side)
             slip.append(wheel_slip(r * psi[j], V_x, SLIP_GUARD))
             angle.append(slip_angle(V_y, V_x, SLIP_GUARD))
+            if coulomb:
+                x, y = fwx[j], fwy[j]
+                F_x.append(x * cc + y * cs)
+                F_y.append(y * cc - x * cs)
         fr = self.friction
         mu = L.of(fr.mu_below(*L.hub_arrays())) if st.patchy else L.of(fr.mu)
-        if self.contact is None:
-            fwx, fwy = L.contact_forces()
-            cc, cs = col(c), col(s)
-            F_x = [x * cc + y * cs for x, y in zip(fwx, fwy, strict=True)]
-            F_y = [y * cc - x * cs for x, y in zip(fwx, fwy, strict=True)]
-        else:
-            F_x, F_y = st.forces_x, st.forces_y  # the tyre model's, period means
-        return (
-            body.x, body.y, theta, body.vx * c + body.vy * s, body.oz, -body.vx * s + body.vy * c,
-            *L.columns(slip, mu, st.normal, L.flags(st.hit), F_x, F_y, angle),
+        head = (
+            body.x, body.y, theta, body.vx * c + body.vy * s, body.oz, -body.vx * s + body.vy * c
         )  # fmt: skip
+        return L.truth(head, slip, mu, st.normal, st.hit, F_x, F_y, angle)
 
     def problems(self) -> dict[int, str]:
         """Members that must stop: a bad command, a non-finite state, a MuJoCo warning."""
         out: dict[int, str] = {}
-        L, w, dt = self.lanes, self.worlds, self.physics_dt
-        for i, (ok, steps) in enumerate(zip(L.finite(), L.each(self.steps), strict=True)):
-            bad = self._bad[i]
-            if bad is not None:
-                out[i] = bad
-            elif not ok:
-                out[i] = f"non-finite MuJoCo state at t = {float(steps) * dt:.4f} s"
-            else:
-                warning = w.warning(i)
-                if warning is not None:
-                    out[i] = f"{warning} by t = {float(steps) * dt:.4f} s"
+        finite, steps = self.lanes.finite(), self.lanes.each(self.steps)
+        for i in range(self.size):
+            reason = self.stop_reason(i, finite[i], steps[i])
+            if reason is not None:
+                out[i] = reason
         return out
+
+    def stop_reason(self, i: int, finite: bool, steps: int) -> str | None:
+        """Why member ``i`` (its state ``finite`` or not, ``steps`` taken) must stop, or None."""
+        bad = self._bad[i]
+        if bad is not None:
+            return bad
+        if not finite:
+            return f"non-finite MuJoCo state at t = {float(steps) * self.physics_dt:.4f} s"
+        warning = self.worlds.warning(i)
+        if warning is None:
+            return None
+        return f"{warning} by t = {float(steps) * self.physics_dt:.4f} s"

@@ -1,18 +1,22 @@
-"""A control period of a batch of MuJoCo robots: the physics steps, friction and tyre forces.
+"""A control period of MuJoCo robots: the physics steps, friction and tyre forces.
+
+Written once over lanes (:mod:`.lanes`): a batch's members on arrays, a lone member on floats.
 
 Under Coulomb contact a member takes its whole period in one ``mj_step(m, d, n)`` call where
 no Python is needed between steps: on ground without patches always, on patchy ground while
 no hub can reach a patch edge (checked afterwards from MuJoCo's own hub positions in the
 sensor histories; a period that did reach one is rolled back and redone a step at a time,
 friction sampled below the hubs before each step). Under a tyre model every physics step
-applies the forces of :class:`~wmr_mj.plants.mujoco.contact.TireContact`, for the batch at
-once. Normal loads and tyre forces are averaged over the period, summed in time order as
+applies the forces of :class:`~wmr_mj.plants.mujoco.contact.TireContact`, for all members
+at once. Normal loads and tyre forces are averaged over the period, summed in time order as
 single steps would add them.
 """
 
 from __future__ import annotations
 
 import math
+from itertools import repeat
+from operator import add, gt, or_, truediv
 from typing import Any
 
 import mujoco
@@ -24,6 +28,9 @@ from .friction import FrictionSampler
 from .lanes import Lane
 from .model import HISTORY
 from .worlds import Worlds
+
+_ZERO = repeat(0.0)
+"""The threshold of a touch: a load above 0 N."""
 
 
 class PeriodStepper:
@@ -92,7 +99,7 @@ class PeriodStepper:
         L = self.lanes
         on = L.mask(ids)
         sums, hit = L.zeros(), L.falses()
-        fsum = (L.zeros(), L.zeros())
+        fsum = (L.zeros(), L.zeros()) if self.contact is not None else ([], [])
         patchy = self.patchy and not all(self._uniform[i] for i in ids)
         if patchy:
             start_x, start_y = L.hub_arrays()
@@ -109,9 +116,10 @@ class PeriodStepper:
             done += k
         L.gather(ids)
         if on is True:
-            self.normal, self.hit = [s / n for s in sums], hit
+            self.normal, self.hit = list(map(truediv, sums, repeat(n))), hit
             if self.contact is not None:
-                self.forces_x, self.forces_y = [f / n for f in fsum[0]], [f / n for f in fsum[1]]
+                self.forces_x = list(map(truediv, fsum[0], repeat(n)))
+                self.forces_y = list(map(truediv, fsum[1], repeat(n)))
         else:
             keep = on[:, None]
 
@@ -120,8 +128,9 @@ class PeriodStepper:
 
             self.normal = kept([s / n for s in sums], self.normal)
             self.hit = kept(hit, self.hit)
-            self.forces_x = kept([f / n for f in fsum[0]], self.forces_x)
-            self.forces_y = kept([f / n for f in fsum[1]], self.forces_y)
+            if self.contact is not None:
+                self.forces_x = kept([f / n for f in fsum[0]], self.forces_x)
+                self.forces_y = kept([f / n for f in fsum[1]], self.forces_y)
         if patchy:
             end_x, end_y = L.hub_arrays()
             moved = np.hypot(end_x - start_x, end_y - start_y).max(axis=1) / n
@@ -158,11 +167,9 @@ class PeriodStepper:
                 self.counts["rolled_back"] += len(rolled)
             self.counts["whole"] += len(fast)
             self.counts["single"] += len(slow)
-        lanes = range(len(sums))
         for f in self.lanes.period_loads(k, fast):  # in time order, as single steps add up
-            for j in lanes:
-                sums[j] += f[j]
-                hit[j] |= f[j] > 0.0
+            sums[:] = map(add, sums, f)
+            hit[:] = map(or_, hit, map(gt, f, _ZERO))
         if slow:
             self._one_by_one(k, slow, sums, hit)
 
@@ -181,10 +188,9 @@ class PeriodStepper:
                     w.set_mu(i, side, float(fr.mu[i, side]))
                 step(models[i], datas[i])
             L.gather(ids)
-            for j, f in enumerate(L.touch()):
-                f = ops.where(keep, f, 0.0)
-                sums[j] += f
-                hit[j] |= f > 0.0
+            f = [ops.where(keep, f, 0.0) for f in L.touch()]
+            sums[:] = map(add, sums, f)
+            hit[:] = map(or_, hit, map(gt, f, _ZERO))
 
     def _chunk_tire(
         self, k: int, ids: list[int], on: Any, sums: Lane, hit: Lane, fsum: tuple[Lane, Lane]
@@ -193,7 +199,7 @@ class PeriodStepper:
         L, contact, fr = self.lanes, self.contact, self.friction
         assert contact is not None
         r, dt, patchy = self._r, self.physics_dt, self.patchy
-        rows, lanes = L.wrench_rows(), range(len(sums))
+        rows = L.wrench_rows()
         fsum_x, fsum_y = fsum
         mu = self.mu
         fz = [ops.where(on, f, old) for f, old in zip(L.touch(), self._fz, strict=True)]
@@ -205,9 +211,8 @@ class PeriodStepper:
             L.step_wrenched(ids)
             L.gather(ids)
             fz = [ops.where(on, f, old) for f, old in zip(L.touch(), fz, strict=True)]
-            for j in lanes:
-                sums[j] += fz[j]
-                hit[j] |= fz[j] > 0.0
-                fsum_x[j] += F_x[j]
-                fsum_y[j] += F_y[j]
+            sums[:] = map(add, sums, fz)
+            hit[:] = map(or_, hit, map(gt, fz, _ZERO))
+            fsum_x[:] = map(add, fsum_x, F_x)
+            fsum_y[:] = map(add, fsum_y, F_y)
         self._fz, self.mu = fz, mu
