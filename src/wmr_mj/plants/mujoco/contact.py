@@ -1,12 +1,12 @@
-"""Tyre contact: the tangential force of a tyre model at both wheels of a batch, each step.
+"""Tyre contact: the tangential force of a tyre model at the robots' wheels, each step.
 
 Under ``tire = "fiala"`` or ``"magic_formula"`` the wheel-floor pairs keep only MuJoCo's
 normal force (``condim`` 1) and :func:`patch_step` supplies the rest: per wheel the
 relaxation-length deformation (:func:`wmr_mj.plants.tire.relax`), the law's force at the
 transient slip, a hold of the deformation at the law's peak once the patch slides, and a
-damper on the deformation rate below the peak. It runs on a batch's (B, 2) arrays
-(:class:`TireContact`) or on one wheel's floats (a lone run), with the same bits. See
-``docs/physics.md``.
+damper on the deformation rate below the peak. :class:`TireContact` runs it over lanes
+(:mod:`.lanes`): a batch's (B, 2) arrays, or a lone robot's wheels one float each, with the
+same bits. See ``docs/physics.md``.
 """
 
 from __future__ import annotations
