@@ -96,7 +96,7 @@ class MujocoRobots:
             self.contact = TireContact(law.member(0) if lone else law, L)
         self.friction = FrictionSampler([m.terrain for m in members])
         self.stepper = PeriodStepper(w, L, self.friction, self.contact, physics_dt, self._r)
-        self._all = list(range(n))
+        self._all, self._size = list(range(n)), n
         self._cmd = L.zeros()
         self._bad: list[str | None] = [None] * n
         self.steps: Any = 0 if lone else np.zeros(n, dtype=np.int64)
@@ -223,7 +223,7 @@ class MujocoRobots:
         self.stepper.run(n, ids)
         yaw = L.body().yaw
         turn = ops.angle_step(yaw, self._yaw)
-        on = L.mask(ids)
+        on: Any = True if len(ids) == self._size else L.mask(ids)
         if on is True:
             self.steps += n
             self._theta, self._yaw = self._theta + turn, yaw
@@ -257,7 +257,7 @@ class MujocoRobots:
         coulomb = self.contact is None
         if coulomb:
             fwx, fwy = L.contact_forces()
-            cc, cs = col(c), col(s)
+            cc, cs = (c, s) if type(c) is float else (col(c), col(s))
             F_x, F_y = [], []
         else:
             F_x, F_y = st.forces_x, st.forces_y  # the tyre model's, period means

@@ -78,6 +78,7 @@ class PeriodStepper:
         self.forces_x, self.forces_y = lanes.zeros(), lanes.zeros()
         self.mu = lanes.live_mu(friction)
         self._fz = lanes.zeros()
+        self._zero, self._false = lanes.zeros(), lanes.falses()
         self.counts = {"whole": 0, "rolled_back": 0, "single": 0}
         self.caution = 3.0
         self.moved = np.full(n, math.inf)
@@ -97,9 +98,10 @@ class PeriodStepper:
     def run(self, n: int, ids: list[int]) -> None:
         """Take ``n`` physics steps of the members ``ids``; period means of loads, forces."""
         L = self.lanes
-        on = L.mask(ids)
-        sums, hit = L.zeros(), L.falses()
-        fsum = (L.zeros(), L.zeros()) if self.contact is not None else ([], [])
+        on: Any = True if len(ids) == self._size else L.mask(ids)
+        # (fresh lists of the templates: their entries are replaced, never changed in place)
+        sums, hit, zero = self._zero[:], self._false[:], self._zero
+        fsum = (zero[:], zero[:]) if self.contact is not None else ([], [])
         patchy = self.patchy and not all(self._uniform[i] for i in ids)
         if patchy:
             start_x, start_y = L.hub_arrays()
