@@ -144,24 +144,19 @@ class ClosedLoop:
             table = make_reference(first.reference).table(t_grid)  # 7 arrays of n
             self._rows = list(zip(*(c.tolist() for c in table), strict=True))
             self.plant: Any = single
-            self._advance = lambda dt, active: single.advance(dt)
-            self._problems = _one_problem(single)
         else:
             # every member's reference in one (7, N, B) block, a member at a time
             self._R = np.full((7, N, B), np.nan)
             for i, (s, n) in enumerate(zip(self.scenarios, lengths, strict=True)):
                 self._R[:, :n, i] = np.array(make_reference(s.reference).table(t_grid[:n]))
             self.plant = batch
-            self._advance = batch.advance  # type: ignore[union-attr]
-            self._problems = batch.problems  # type: ignore[union-attr]
         self.sensors = Sensors([s.sensors for s in self.scenarios], dt, [s.seed for s in scenarios])
         self.controllers = None if names is None else Controllers(self.scenarios, names, dt)
         self.writer = TraceWriter(lengths)
         self.stops = Stops([s.divergence_error for s in self.scenarios], lengths)
         self.k = 0
         self._write = self.writer.write
-        plant = self.plant
-        self._measure, self._truth, self._apply = plant.measure, plant.truth, plant.apply
+        self._measure, self._truth = self.plant.measure, self.plant.truth
 
     def read(self) -> tuple[Any, Any]:
         """``(measurement, reference)`` of period :attr:`k`: what a controller reads now."""
@@ -203,22 +198,32 @@ class ClosedLoop:
             Whether any member still runs.
         """
         k = self.k
-        t = k * self.dt
+        dt = self.dt
+        t = k * dt
         tr = self._truth()
         e_x, e_y, e_th = tracking_error(tr.x, tr.y, tr.theta, ref.x_r, ref.y_r, ref.theta_r)
-        if not self.one and internals is _NANS:
+        one = self.one
+        if internals is _NANS and not one:
             internals = np.full((len(_NANS), self.stops.size), np.nan)
         self._write(sample(t, tr, ref, (e_x, e_y, e_th), (tau_L, tau_R), meas, internals))
         self.k = k + 1
         stops = self.stops
         if not stops.control(k, t, tau_L, tau_R, ops.sqrt(e_x * e_x + e_y * e_y)):
             return False
-        active = stops.active
-        self._apply(ops.where(active, tau_L, 0.0), ops.where(active, tau_R, 0.0))
-        self._advance(self.dt, active)
-        problems = self._problems()
-        if problems:
-            stops.plant(k, t + self.dt, problems)
+        plant = self.plant
+        if one:  # the scalar plant: no member to leave out (a stopped one ended the run)
+            plant.apply(tau_L, tau_R)
+            plant.advance(dt)
+            issue = plant.problem()
+            if issue is not None:
+                stops.plant(k, t + dt, {0: issue})
+        else:
+            active = stops.active
+            plant.apply(np.where(active, tau_L, 0.0), np.where(active, tau_R, 0.0))
+            plant.advance(dt, active)
+            problems = plant.problems()
+            if problems:
+                stops.plant(k, t + dt, problems)
         return stops.period_done(k)
 
     def period(self) -> bool:
@@ -287,13 +292,3 @@ class ClosedLoop:
         """Physics steps each member took."""
         steps = self.plant.physics_steps
         return [int(steps)] if self.one else [int(v) for v in steps.tolist()]
-
-
-def _one_problem(plant: Any) -> Callable[[], dict[int, str]]:
-    problem = plant.problem
-
-    def problems() -> dict[int, str]:
-        issue = problem()
-        return {} if issue is None else {0: issue}
-
-    return problems

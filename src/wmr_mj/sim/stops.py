@@ -81,10 +81,10 @@ class Stops:
         Returns:
             Whether any member still runs.
         """
-        bad = ops.logical_not(ops.isfinite(tau_L) & ops.isfinite(tau_R))
-        far = err > self._limit
-        hit = (bad | far) & self.active
+        bad = (ops.isfinite(tau_L) & ops.isfinite(tau_R)) ^ True  # not, on bools or arrays
+        hit = bad | (err > self._limit)
         if ops.any_true(hit):
+            hit = hit & self.active
             for i in self._members(hit):
                 if _at(bad, i):
                     self.reasons[i] = non_finite_torque(t)
