@@ -84,7 +84,7 @@ class Controllers:
         for ctrl, idx in self.subs:
             ctrl.reset(take_measurement(meas, idx), take_ref(ref, idx))
 
-    def step(self, meas: Any, ref: Any) -> tuple[Any, Any, Sequence[Any]]:
+    def step(self, meas: Any, ref: Any) -> tuple[Any, Any, Any]:
         """``(tau_L, tau_R, internals)`` of every member (floats for a batch of one).
 
         ``internals`` in :data:`wmr_mj.types.INTERNAL_CHANNELS` order, NaN where a controller
@@ -168,7 +168,7 @@ class ClosedLoop:
             return meas, RefSample(k * self.dt, *self._rows[k])
         return self.sensors.read(meas), BatchRef(k * self.dt, *self._R[:, k])
 
-    def control(self, meas: Any, ref: Any) -> tuple[Any, Any, Sequence[Any]]:
+    def control(self, meas: Any, ref: Any) -> tuple[Any, Any, Any]:
         """The scenarios' controllers on period :attr:`k`: ``(tau_L, tau_R, internals)``."""
         ctrls = self.controllers
         if ctrls is None:
@@ -183,7 +183,7 @@ class ClosedLoop:
         tau_R: Any,
         meas: Any,
         ref: Any,
-        internals: Sequence[Any] = _NANS,
+        internals: Any = _NANS,
     ) -> bool:
         """Record period :attr:`k` with these torques (N m), test it, apply them, advance.
 
