@@ -151,6 +151,7 @@ class ClosedLoop:
                 self._R[:, :n, i] = np.array(make_reference(s.reference).table(t_grid[:n]))
             self.plant = batch
         self.sensors = Sensors([s.sensors for s in self.scenarios], dt, [s.seed for s in scenarios])
+        self._ideal = self.sensors.ideal
         self.controllers = None if names is None else Controllers(self.scenarios, names, dt)
         self.writer = TraceWriter(lengths)
         self.stops = Stops([s.divergence_error for s in self.scenarios], lengths)
@@ -163,7 +164,7 @@ class ClosedLoop:
         k = self.k
         meas = self._measure()
         if self.one:
-            if not self.sensors.ideal:
+            if not self._ideal:
                 meas = as_scalar(self.sensors.read(as_batch(meas)))
             return meas, RefSample(k * self.dt, *self._rows[k])
         return self.sensors.read(meas), BatchRef(k * self.dt, *self._R[:, k])
@@ -229,7 +230,11 @@ class ClosedLoop:
     def period(self) -> bool:
         """One control period with the scenarios' controllers; whether any member still runs."""
         meas, ref = self.read()
-        tau_L, tau_R, internals = self.control(meas, ref)
+        ctrls = self.controllers
+        if ctrls is None or self.k == 0:
+            tau_L, tau_R, internals = self.control(meas, ref)  # resets them (or raises)
+        else:
+            tau_L, tau_R, internals = ctrls.step(meas, ref)
         return self.step(tau_L, tau_R, meas, ref, internals)
 
     def run(
