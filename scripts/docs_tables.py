@@ -22,6 +22,7 @@ import os
 import re
 import types
 import typing
+import warnings
 from collections.abc import Iterator
 from typing import Any
 
@@ -138,7 +139,7 @@ def _probes(hint: Any) -> list[Any]:
         options = [a for a in typing.get_args(hint) if a is not type(None)]
         return [None, *[p for a in options for p in _probes(a)]]
     if hint is float:
-        return [-1.0, 0.0, 1e-9, 0.5, 2.0, 1e11]
+        return [-1.0, 0.0, 1e-9, 0.0015, 0.5, 2.0, 1e11]  # 0.0015: not whole physics steps
     if hint is int:
         return [-1, 0]
     if hint is str:
@@ -160,7 +161,9 @@ def _expected(overrides: dict[str, Any], key: str) -> Iterator[str]:
     from wmr_mj.scenario import from_dict
 
     try:
-        from_dict({}, FILE, overrides)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # a probe may set keys its settings ignore
+            from_dict({}, FILE, overrides)
     except (TypeError, ValueError, ArithmeticError):
         return  # not a check: the loader itself fails (a bug to report, not a table row)
     except InputError as exc:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import re
 import subprocess
@@ -16,10 +17,15 @@ sys.path.insert(0, str(ROOT / "scripts"))
 
 import docs_tables  # noqa: E402
 
+SEQUENTIAL = {"traces.md"}
+"""Pages whose blocks build on each other: tests/test_docs_traces.py runs them in order."""
+
 
 def _python_blocks() -> list[tuple[str, int, str]]:
     out = []
     for page in sorted(DOCS.glob("*.md")):
+        if page.name in SEQUENTIAL:
+            continue
         blocks = re.findall(r"```python\n(.*?)```", page.read_text(encoding="utf-8"), flags=re.S)
         out += [(page.name, i, code) for i, code in enumerate(blocks)]
     return out
@@ -70,8 +76,8 @@ def test_scenario_keys_cover_every_field_and_show_the_loaders_checks():
         for name in obj.__dataclass_fields__:
             assert f"| `{table}.{name}` |" in text, f"{table}.{name} missing"
     for name, spec in controllers().items():
-        for field in spec.params_cls.__dataclass_fields__:
+        for field in (f.name for f in dataclasses.fields(spec.params_cls)):
             assert f"| `controller.{name}.{field}` |" in text, f"controller.{name}.{field}"
     # a single-field range from a dataclass and a relation from the loader's table
     assert re.search(r"\| `robot\.m` \| number \| `5\.0` \| kg \| a number > 0 \|", text)
-    assert "a whole multiple of plant.physics_dt (0.001)" in text
+    assert "a whole multiple (>= 1) of physics_dt = 0.001 s" in text

@@ -257,9 +257,11 @@ def _children(pid: int) -> list[int]:
 def test_sigterm_to_the_parent_alone_stops_its_workers(tmp_path, wmr_mj_exe):
     # `kill PID` (or a scheduler's timeout) reaches the command, not its worker processes:
     # they must not run their chunks to the end (here minutes) before the command exits.
+    # Two chunks for two workers (a controller's two members each): else they share one.
     proc = subprocess.Popen(
         [wmr_mj_exe, "compare", "dry_circle", "--controllers", "paper,uncompensated", "--members",
-         "2", "--workers", "2", "--set", "duration=600", "--json", str(tmp_path / "c.json")],
+         "2", "--workers", "2", "--chunk", "2", "--set", "duration=600",
+         "--json", str(tmp_path / "c.json")],
         cwd=tmp_path,
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
