@@ -37,7 +37,8 @@ def test_ars_improves_the_return_on_members_it_never_met(tmp_path) -> None:
     before = ars.evaluate(LinearPolicy.zeros(), "dry_circle", SHORT, held_out)
     after = ars.evaluate(policy, "dry_circle", SHORT, held_out)
     # The zero policy applies no torque: the reference drives away from a robot at rest.
-    assert after.mean() > before.mean() - 0.1 * before.mean()  # at least 10 % better
+    assert before.mean() < 0  # returns are minus squared errors and effort
+    assert after.mean() > 0.9 * before.mean()  # at least 10 % closer to zero
     path = tmp_path / "p.npz"
     policy.save(path)
     again = LinearPolicy.load(path)
