@@ -143,18 +143,24 @@ class ArrayLanes:
         fw = -self.worlds.S[:, self._force_cols]  # (B, 4): x_L, x_R, y_L, y_R
         return [fw[:, :2]], [fw[:, 2:]]
 
-    def period_loads(self, k: int, ids: list[int]) -> Sequence[Lane]:
-        """Normal loads of the members ``ids`` over their last ``k`` steps, oldest first.
+    def add_period_loads(self, k: int, ids: list[int], sums: Lane, hit: Lane) -> None:
+        """Add the normal loads of the members ``ids``' last ``k`` steps to ``sums``, in place.
 
-        Read from their sensor histories (0 for the other members).
+        Read from their sensor histories and added oldest first, as single steps add up;
+        ``hit`` marks the wheels that touched. The other members' entries stay as they are.
         """
+        if not ids:
+            return
         w = self.worlds
         w.gather_history(ids)
         touch = w.touch_history(w.last_steps(k))  # (B, 2, k)
-        if len(ids) == self.size:
-            return [[touch[:, :, j]] for j in range(k)]
-        on = self.mask(ids)[:, None]
-        return [[np.where(on, touch[:, :, j], 0.0)] for j in range(k)]
+        on = None if len(ids) == self.size else self.mask(ids)[:, None]
+        total, touched = sums[0], hit[0]
+        for j in range(k):
+            f = touch[:, :, j] if on is None else np.where(on, touch[:, :, j], 0.0)
+            total = total + f
+            touched = touched | (f > 0.0)
+        sums[0], hit[0] = total, touched
 
     def measurement(self, t: float, body: BodyState, theta: Value) -> BatchMeasurement:
         """The members' readings: pose and velocities given, encoders read here."""
@@ -343,9 +349,22 @@ class FloatLanes:
         sd, f = self._data.sensordata.tolist(), self._force
         return [-sd[f[0]], -sd[f[1]]], [-sd[f[2]], -sd[f[3]]]
 
-    def period_loads(self, k: int, ids: list[int]) -> Sequence[Sequence[float]]:
-        """Normal loads over the last ``k`` steps, oldest first (none if ``ids`` is empty)."""
-        return self.worlds.touch_loads(0, k) if ids else []
+    def add_period_loads(self, k: int, ids: list[int], sums: Lane, hit: Lane) -> None:
+        """Add the normal loads of the last ``k`` steps to ``sums``, oldest first, in place.
+
+        ``hit`` marks the wheels that touched; nothing happens if ``ids`` is empty.
+        """
+        if not ids:
+            return
+        s_L, s_R = sums
+        h_L, h_R = hit
+        for f_L, f_R in self.worlds.touch_loads(0, k):
+            s_L += f_L
+            s_R += f_R
+            h_L = h_L or f_L > 0.0
+            h_R = h_R or f_R > 0.0
+        sums[:] = s_L, s_R
+        hit[:] = h_L, h_R
 
     def measurement(self, t: float, body: BodyState, theta: Value) -> Measurement:
         """The member's readings: pose and velocities given, encoders read here."""

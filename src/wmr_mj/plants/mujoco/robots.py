@@ -103,6 +103,7 @@ class MujocoRobots:
         self.steps: Any = 0 if lone else np.zeros(n, dtype=np.int64)
         self._theta = L.members([m.initial.theta for m in members])
         self._yaw: Any = 0.0
+        self._sub_dt, self._sub_n = math.nan, 0
         self._settle()
 
     # ---------------------------------------------------------------- setup
@@ -205,7 +206,9 @@ class MujocoRobots:
 
     def substeps(self, dt: float) -> int:
         """Physics steps in ``dt`` seconds; ParamError unless a positive whole number."""
-        return whole_steps(dt, self.physics_dt)
+        if dt != self._sub_dt:  # every period asks with the same dt: check it once
+            self._sub_n, self._sub_dt = whole_steps(dt, self.physics_dt), dt
+        return self._sub_n
 
     def step_period(self, n: int, ids: list[int]) -> None:
         """Take ``n`` physics steps of the members ``ids``; the motor limit at the start."""

@@ -169,9 +169,7 @@ class PeriodStepper:
                 self.counts["rolled_back"] += len(rolled)
             self.counts["whole"] += len(fast)
             self.counts["single"] += len(slow)
-        for f in self.lanes.period_loads(k, fast):  # in time order, as single steps add up
-            sums[:] = map(add, sums, f)
-            hit[:] = map(or_, hit, map(gt, f, _ZERO))
+        self.lanes.add_period_loads(k, fast, sums, hit)
         if slow:
             self._one_by_one(k, slow, sums, hit)
 

@@ -189,6 +189,10 @@ class Worlds:
         h = self._hist[i]
         newest = int(h[self._h_cursor])
         t_L, t_R = self._t_L, self._t_R
+        first = newest + 1 - k
+        if first >= 0:  # the k steps lie in one piece of the ring
+            left = h[t_L + first : t_L + newest + 1].tolist()
+            return list(zip(left, h[t_R + first : t_R + newest + 1].tolist(), strict=True))
         ring_L, ring_R = h[t_L : t_L + HISTORY].tolist(), h[t_R : t_R + HISTORY].tolist()
         pos = [(newest + j) % HISTORY for j in range(1 - k, 1)]
         return [(ring_L[p], ring_R[p]) for p in pos]
