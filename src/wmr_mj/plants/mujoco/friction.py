@@ -72,6 +72,19 @@ class FrictionSampler:
             return self._take(i, j, px, py)
         return float(self.mu[i, j])
 
+    def recenter(self, hx: np.ndarray, hy: np.ndarray, members: Sequence[int]) -> np.ndarray:
+        """Sample the ``members``' wheels anew at their hubs ``(hx, hy)`` (B, 2) m.
+
+        The clearance is measured from there, so a hub that has used up the room its old
+        sample point left gets whatever room it has now. ``mu`` is ``mu_at`` below the hub
+        either way.
+
+        Returns:
+            (B, 2) bool: where ``mu`` changed (the caller writes it into the model).
+        """
+        self._c2[list(members)] = 0.0
+        return self.sample(hx, hy, members)
+
     def forget(self, members: Sequence[int] | np.ndarray) -> None:
         """Make the next :meth:`sample` of the ``members`` (indices) sample unconditionally."""
         self._c2[members] = 0.0

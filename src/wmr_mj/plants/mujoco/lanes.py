@@ -55,6 +55,7 @@ class ArrayLanes:
         self._force_cols = [f[0], f[1], f[0] + 1, f[1] + 1] if f else []
         self._wrench = np.zeros((self.size, 2, 6))
         self._rows = [np.moveaxis(self._wrench, 2, 0)]  # (6, B, 2): row[c] is component c
+        self._hubs: tuple[int, Any, Any] = (-1, None, None)  # (gather version, hx, hy)
 
     # ------------------------------------------------------------- shapes
 
@@ -120,8 +121,11 @@ class ArrayLanes:
         return self.worlds.body()
 
     def hub_arrays(self) -> tuple[np.ndarray, np.ndarray]:
-        """Floor points below the hubs, (B, 2) each, m."""
-        return self.worlds.body().hubs(SIDES)
+        """Floor points below the hubs, (B, 2) each, m (computed once a gather; read only)."""
+        w = self.worlds
+        if self._hubs[0] != w.version:
+            self._hubs = (w.version, *w.body().hubs(SIDES))
+        return self._hubs[1], self._hubs[2]
 
     def wheel_angles(self) -> Lane:
         """Wheel angles, rad."""
@@ -143,16 +147,20 @@ class ArrayLanes:
         fw = -self.worlds.S[:, self._force_cols]  # (B, 4): x_L, x_R, y_L, y_R
         return [fw[:, :2]], [fw[:, 2:]]
 
-    def add_period_loads(self, k: int, ids: list[int], sums: Lane, hit: Lane) -> None:
+    def add_period_loads(
+        self, k: int, ids: list[int], sums: Lane, hit: Lane, gathered: bool = False
+    ) -> None:
         """Add the normal loads of the members ``ids``' last ``k`` steps to ``sums``, in place.
 
-        Read from their sensor histories and added oldest first, as single steps add up;
-        ``hit`` marks the wheels that touched. The other members' entries stay as they are.
+        Read from their sensor histories (already copied if ``gathered``) and added oldest
+        first, as single steps add up; ``hit`` marks the wheels that touched. The other
+        members' entries stay as they are.
         """
         if not ids:
             return
         w = self.worlds
-        w.gather_history(ids)
+        if not gathered:
+            w.gather_history(ids)
         touch = w.touch_history(w.last_steps(k))  # (B, 2, k)
         on = None if len(ids) == self.size else self.mask(ids)[:, None]
         total, touched = sums[0], hit[0]
@@ -202,9 +210,7 @@ class ArrayLanes:
 
     def set_torques(self, ids: list[int], tau: Lane) -> None:
         """Write the motor commands of the members ``ids``, N m."""
-        w, t = self.worlds, tau[0]
-        for i in ids:
-            w.set_torques(i, t[i])
+        self.worlds.set_torques(ids, tau[0])
 
     def wrench_rows(self) -> Lane:
         """The wheels' world wrenches to write, a lane's ``row[c]`` its component ``c``."""
@@ -349,10 +355,13 @@ class FloatLanes:
         sd, f = self._data.sensordata.tolist(), self._force
         return [-sd[f[0]], -sd[f[1]]], [-sd[f[2]], -sd[f[3]]]
 
-    def add_period_loads(self, k: int, ids: list[int], sums: Lane, hit: Lane) -> None:
+    def add_period_loads(
+        self, k: int, ids: list[int], sums: Lane, hit: Lane, gathered: bool = False
+    ) -> None:
         """Add the normal loads of the last ``k`` steps to ``sums``, oldest first, in place.
 
-        ``hit`` marks the wheels that touched; nothing happens if ``ids`` is empty.
+        Read from the data itself (``gathered`` does not matter); ``hit`` marks the wheels
+        that touched; nothing happens if ``ids`` is empty.
         """
         if not ids:
             return

@@ -279,13 +279,13 @@ class MujocoRobots:
 
     def problems(self) -> dict[int, str]:
         """Members that must stop: a bad command, a non-finite state, a MuJoCo warning."""
-        out: dict[int, str] = {}
-        finite, steps = self.lanes.finite(), self.lanes.each(self.steps)
-        for i in range(self.size):
-            reason = self.stop_reason(i, finite[i], steps[i])
-            if reason is not None:
-                out[i] = reason
-        return out
+        finite, warned, bad = self.lanes.finite(), self.worlds.warned(), self._bad
+        suspects = [i for i in range(self.size) if not finite[i] or warned[i] or bad[i]]
+        if not suspects:
+            return {}
+        steps = self.lanes.each(self.steps)
+        reasons = {i: self.stop_reason(i, finite[i], steps[i]) for i in suspects}
+        return {i: why for i, why in reasons.items() if why is not None}
 
     def stop_reason(self, i: int, finite: bool, steps: int) -> str | None:
         """Why member ``i`` (its state ``finite`` or not, ``steps`` taken) must stop, or None."""

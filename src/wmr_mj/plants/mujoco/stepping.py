@@ -146,11 +146,21 @@ class PeriodStepper:
             # headroom well beyond the last period's travel (checked afterwards from the hub
             # histories, rolled back and redone step by step if a hub did get that far).
             hx, hy = self.lanes.hub_arrays()
-            room = fr.headroom(hx, hy).min(axis=1) > self.caution * (k * self.moved + 1e-4)
+            need = self.caution * (k * self.moved + 1e-4)
+            room = fr.headroom(hx, hy).min(axis=1) > need
             ok = room.tolist()
+            short = [i for i in ids if not (uniform[i] or ok[i])]
+            if short:
+                # Sampled anew where the hubs are now, a short one may have room enough after
+                # all: mu is mu_at below each hub either way, the physics the same.
+                changed = fr.recenter(hx, hy, short)
+                for i, side in zip(*np.nonzero(changed), strict=True):
+                    w.set_mu(int(i), int(side), float(fr.mu[i, side]))
+                ok = (fr.headroom(hx, hy).min(axis=1) > need).tolist()
             fast = [i for i in ids if uniform[i] or ok[i]]
             slow = [i for i in ids if not (uniform[i] or ok[i])]
         step, models, datas = mujoco.mj_step, w.models, w.datas
+        check: list[int] = []
         for i in fast:
             if patchy and not uniform[i]:
                 w.save(i)
@@ -158,7 +168,7 @@ class PeriodStepper:
         if patchy:
             check = [i for i in fast if not uniform[i]]
             if check:
-                w.gather_history(check)
+                w.gather_history(fast)  # the check's, and the loads' below
                 px, py = w.hub_history(check, w.last_steps(k)[check])
                 stayed = fr.stayed(px, py, check).tolist()
                 rolled = [i for i, ok in zip(check, stayed, strict=True) if not ok]
@@ -169,7 +179,7 @@ class PeriodStepper:
                 self.counts["rolled_back"] += len(rolled)
             self.counts["whole"] += len(fast)
             self.counts["single"] += len(slow)
-        self.lanes.add_period_loads(k, fast, sums, hit)
+        self.lanes.add_period_loads(k, fast, sums, hit, gathered=patchy and bool(check))
         if slow:
             self._one_by_one(k, slow, sums, hit)
 
@@ -183,9 +193,9 @@ class PeriodStepper:
         for _ in range(k):
             hx, hy = L.hub_arrays()
             changed = fr.sample(hx, hy, ids)
+            for i, side in zip(*np.nonzero(changed), strict=True):
+                w.set_mu(int(i), int(side), float(fr.mu[i, side]))
             for i in ids:
-                for side in np.flatnonzero(changed[i]).tolist():
-                    w.set_mu(i, side, float(fr.mu[i, side]))
                 step(models[i], datas[i])
             L.gather(ids)
             f = [ops.where(keep, f, 0.0) for f in L.touch()]

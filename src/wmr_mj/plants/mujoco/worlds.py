@@ -174,12 +174,16 @@ class Worlds:
         rows = np.array(ids)[:, None, None]
         return self.H[rows, cols], self.H[rows, cols + 1]
 
-    def set_torques(self, i: int, tau: np.ndarray) -> None:
-        """Write member ``i``'s motor commands ``(tau_L, tau_R)``, N m."""
+    def set_torques(self, ids: Sequence[int], tau: np.ndarray) -> None:
+        """Write the motor commands of the members ``ids``: row ``i`` of ``tau`` (B, 2), N m."""
+        rows, ctrl = tau.tolist(), self._ctrl
         if self._ctrl_all:
-            self._ctrl[i][:] = tau
+            for i in ids:
+                ctrl[i][:] = rows[i]
         else:
-            self._ctrl[i][self._acts] = tau
+            acts = self._acts
+            for i in ids:
+                ctrl[i][acts] = rows[i]
 
     def touch_loads(self, i: int, k: int) -> list[tuple[float, float]]:
         """Member ``i``'s normal loads ``(L, R)`` (N) of its last ``k`` steps, oldest first.
@@ -218,6 +222,11 @@ class Worlds:
     def restore(self, i: int) -> None:
         """Put member ``i`` back to its state at the last :meth:`save`."""
         mujoco.mj_setState(self.models[i], self.datas[i], self._saved[i], _STATE)
+
+    def warned(self) -> list[bool]:
+        """Whether each member has a MuJoCo warning (see :meth:`warning` for which)."""
+        none = self._no_warning
+        return [w.tobytes() != none for w in self._warnings]
 
     def warning(self, i: int) -> str | None:
         """Member ``i``'s first MuJoCo warning, or None."""
