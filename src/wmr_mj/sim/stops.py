@@ -81,6 +81,8 @@ class Stops:
         Returns:
             Whether any member still runs.
         """
+        if type(err) is float and err <= self._limit and ops.isfinite(tau_L + tau_R):
+            return True  # a lone run's every period: a sum of finite torques is finite
         bad = (ops.isfinite(tau_L) & ops.isfinite(tau_R)) ^ True  # not, on bools or arrays
         hit = bad | (err > self._limit)
         if ops.any_true(hit):
