@@ -144,8 +144,12 @@ class TraceWriter:
     def _write_arrays(self, row: tuple[Any, ...]) -> None:
         """Take one period's sample of (B,) arrays (see :func:`sample`)."""
         blk = self._block[self.written - self._k0]
-        for j, value in enumerate(row):
-            blk[j] = value
+        blk[0] = row[0]
+        try:  # every channel but t a (B,) array: one copy
+            blk[1:] = row[1:]
+        except ValueError:  # some channel a scalar (broadcast over the members)
+            for j, value in enumerate(row):
+                blk[j] = value
         self.written += 1
         if self.written - self._k0 == BLOCK_MANY:
             self.flush()
