@@ -222,8 +222,9 @@ class TireContact:
         c_x, c_y, spin = col(fx), col(fy), col(body.spin)
         law, ux, uy = self.law, self.ux, self.uy
         F_x, F_y = [], []
+        velocities = body.hub_velocities(fx, fy, self.sides)
         for j, side in enumerate(self.sides):
-            V_x, V_y = body.hub_velocity(fx, fy, side)
+            V_x, V_y = velocities[j]
             V_r = r * (psi[j] + spin)
             u_x, u_y, f_x, f_y = patch_step(law, ux[j], uy[j], V_x, V_y, V_r, fz[j], mu[j], dt)
             ux[j], uy[j] = ops.where(on, u_x, ux[j]), ops.where(on, u_y, uy[j])

@@ -262,8 +262,7 @@ class MujocoRobots:
         else:
             F_x, F_y = st.forces_x, st.forces_y  # the tyre model's, period means
         slip, angle = [], []
-        for j, side in enumerate(L.sides):
-            V_x, V_y = body.hub_velocity(c, s, side)
+        for j, (V_x, V_y) in enumerate(body.hub_velocities(c, s, L.sides)):
             slip.append(wheel_slip(r * psi[j], V_x, SLIP_GUARD))
             angle.append(slip_angle(V_y, V_x, SLIP_GUARD))
             if coulomb:

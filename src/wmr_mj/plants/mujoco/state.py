@@ -12,6 +12,7 @@ The plant's friction sampling, tyre contact, measurement and truth all read the 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -104,13 +105,19 @@ class BodyState:
         Hub velocity = axle-centre velocity +- omega x (b R[:, 1]) (left +, right -); the
         across component is positive to the left.
         """
+        return self.hub_velocities(c, s, (side,))[0]
+
+    def hub_velocities(
+        self, c: Value, s: Value, sides: Sequence[Value]
+    ) -> list[tuple[Value, Value]]:
+        """:meth:`hub_velocity` of each of ``sides`` (the terms common to them computed once)."""
         b = self.b
         rx = b * (self.oy * self.r21 - self.oz * self.r11)
         ry = b * (self.oz * self.r01 - self.ox * self.r21)
         along, across = rx * c + ry * s, ry * c - rx * s
         vx, vy = self.vx, self.vy
         v_fwd, v_lat = vx * c + vy * s, -vx * s + vy * c
-        return per_wheel(v_fwd, side, along), per_wheel(v_lat, side, across)
+        return [(per_wheel(v_fwd, side, along), per_wheel(v_lat, side, across)) for side in sides]
 
 
 # Rotation entries r_IJ = BASE + COEF (q_a q_b + SIGN q_c q_d), row-major, quaternion (w, x, y, z):
