@@ -46,6 +46,7 @@ __all__ = [
     "EXIT_TERMINATED",
     "Parser",
     "Terminated",
+    "add_override_args",
     "add_params_arg",
     "check_folder",
     "check_outputs",
@@ -102,6 +103,17 @@ def set_overrides(items: Sequence[str] | None) -> dict[str, Any]:
         key, value = parse_set(item)
         out[key] = value
     return out
+
+
+def add_override_args(parser: argparse.ArgumentParser, target: str) -> None:
+    """Add ``--set KEY=VALUE`` and ``--params FILE`` (both repeatable), applied to ``target``."""
+    parser.add_argument(
+        "--set",
+        action="append",
+        metavar="KEY=VALUE",
+        help=f"override a key of {target}, value in TOML syntax (repeatable)",
+    )
+    add_params_arg(parser)
 
 
 def add_params_arg(parser: argparse.ArgumentParser) -> None:

@@ -19,7 +19,7 @@ from ..experiments.engine import CHUNK
 from .common import (
     EXIT_FAILED,
     EXIT_OK,
-    add_params_arg,
+    add_override_args,
     check_outputs,
     progress,
     scenario_overrides,
@@ -228,13 +228,7 @@ def add_compare_parser(sub: Any) -> None:
         default=None,
         help="members per scenario (default: the suite's, else the scenario's ensemble.members)",
     )
-    p.add_argument(
-        "--set",
-        action="append",
-        metavar="KEY=VALUE",
-        help="override applied to every scenario (repeatable)",
-    )
-    add_params_arg(p)
+    add_override_args(p, "every scenario")
     p.add_argument("--workers", type=int, default=None, help="worker processes (default: cores)")
     p.add_argument(
         "--chunk",

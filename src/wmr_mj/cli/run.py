@@ -9,7 +9,7 @@ from ..errors import InputError
 from .common import (
     EXIT_FAILED,
     EXIT_OK,
-    add_params_arg,
+    add_override_args,
     check_folder,
     check_outputs,
     fmt,
@@ -137,13 +137,7 @@ def add_run_parser(sub: Any) -> None:
         metavar="K",
         help="run member K of the scenario's ensemble (default: 0, the scenario itself)",
     )
-    run.add_argument(
-        "--set",
-        action="append",
-        metavar="KEY=VALUE",
-        help="override a scenario key, value in TOML syntax (repeatable)",
-    )
-    add_params_arg(run)
+    add_override_args(run, "the scenario")
     where = run.add_mutually_exclusive_group()
     where.add_argument(
         "--rrd",

@@ -17,7 +17,7 @@ from typing import Any
 from ..errors import InputError
 from .common import (
     EXIT_OK,
-    add_params_arg,
+    add_override_args,
     check_folder,
     check_outputs,
     engine_from_args,
@@ -116,10 +116,7 @@ def add_sweep_parser(sub: Any) -> None:
         "--controllers", help=f"comma-separated (default: {','.join(DEFAULT_CONTROLLERS)})"
     )
     p.add_argument("--members", type=int, help="ensemble members a point (default: scenario's)")
-    p.add_argument(
-        "--set", action="append", metavar="KEY=VALUE", help="override applied to every point"
-    )
-    add_params_arg(p)
+    add_override_args(p, "every point")
     p.add_argument(
         "--chunk",
         type=int,

@@ -22,7 +22,7 @@ from ..experiments.engine import CHUNK
 from .common import (
     EXIT_FAILED,
     EXIT_OK,
-    add_params_arg,
+    add_override_args,
     check_folder,
     check_outputs,
     engine_from_args,
@@ -177,11 +177,5 @@ def add_tune_parser(sub: Any) -> None:
     p.add_argument("--report", help="markdown report")
     p.add_argument("--plots", help="folder for history.png and importances.png (extra: plots)")
     p.add_argument("--params-out", help="TOML overlay of the best parameters (for --params)")
-    p.add_argument(
-        "--set",
-        action="append",
-        metavar="KEY=VALUE",
-        help="override applied to every scenario (repeatable)",
-    )
-    add_params_arg(p)
+    add_override_args(p, "every scenario")
     p.set_defaults(func=cmd_tune)

@@ -16,7 +16,7 @@ from ..errors import InputError
 from .common import (
     EXIT_FAILED,
     EXIT_OK,
-    add_params_arg,
+    add_override_args,
     check_outputs,
     fmt,
     scenario_overrides,
@@ -84,13 +84,7 @@ def add_view_parser(sub: Any) -> None:
     p = sub.add_parser("view", help="watch a run in MuJoCo's interactive viewer at real time")
     p.add_argument("scenario", help="a scenario .toml path or a bundled scenario's name")
     p.add_argument("--controller", help="controller name (default: the scenario's)")
-    p.add_argument(
-        "--set",
-        action="append",
-        metavar="KEY=VALUE",
-        help="override a scenario key, value in TOML syntax (repeatable)",
-    )
-    add_params_arg(p)
+    add_override_args(p, "the scenario")
     p.add_argument(
         "--speed",
         type=float,
