@@ -194,7 +194,7 @@ def _tyre(c: Ctx) -> None:
 
 
 def _observer(c: Ctx) -> None:
-    from ..control.paper import PaperParams, check_observer_gains
+    from ..control.paper_params import PaperParams, check_observer_gains
 
     if isinstance(c.value, PaperParams):
         check_observer_gains(c.value, c.s.robot, c.s.plant.control_dt)

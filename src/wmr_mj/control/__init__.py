@@ -6,7 +6,8 @@ register through :func:`wmr_mj.register_controller`.
 
 from .baselines import KanayamaPI, KanayamaPIParams
 from .open_loop import OpenLoop, OpenLoopParams
-from .paper import NoDobParams, PaperParams, UncompensatedParams, paper_factory
+from .paper import paper_factory
+from .paper_params import NoDobParams, PaperParams, UncompensatedParams
 from .policy import PolicyController, PolicyParams
 from .registry import ControllerSpec, build, controllers, get, register
 from .traction import PaperTCParams, paper_tc

@@ -44,7 +44,8 @@ from .. import ops
 from ..errors import require
 from ..ops import Value, gather
 from ..types import RobotParams
-from .paper import PaperController, PaperParams
+from .paper import PaperController
+from .paper_params import PaperParams
 
 
 @dataclass(frozen=True)
