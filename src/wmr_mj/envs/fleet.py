@@ -1,18 +1,18 @@
 """Robots driven one control period at a time from outside: the environments' engine.
 
 A :class:`Fleet` holds ``B`` slots, each running one episode of one ensemble member. The
-members that start together (a reset of several slots at once) form a *cohort* and share
-one batched plant (:func:`wmr_mj.plants.build_batch`), one :class:`~wmr_mj.sensors.Sensors`
-and, with a residual base, one batched controller; a cohort of one runs on its scalar plant
-(:func:`wmr_mj.sim.plant.build_plant`), as a lone ``simulate`` does. A member's numbers do
-not depend on the cohort it runs in (the plants' and laws' guarantee), so a slot follows the
-single environment bit for bit whatever the other slots do. A cohort whose slots have all
-ended or moved on is dropped.
+members that start together (a reset of several slots at once) form a *cohort*: one
+:class:`~wmr_mj.sim.closed_loop.ClosedLoop` (with the residual base controller, if any), on
+the batched plant or, for a cohort of one, on the scalar plant with floats, as a lone
+``simulate`` runs. A member's numbers do not depend on the cohort it runs in (the plants'
+and laws' guarantee), so a slot follows the single environment bit for bit whatever the
+other slots do. A cohort whose slots have all ended or moved on is dropped.
 
-Each step does what the closed loop (:mod:`wmr_mj.sim.loop`) does in one control period,
-with the action in place of the controller: the torques ``a * limit`` (plus the base
-controller's with ``residual``), the plant advanced one control period, the sensors read,
-the truth and the true tracking error taken, the scenario's divergence tests applied.
+A step is the closed loop's control period with the action in place of the controller
+(torques ``a * limit``, plus the base controller's with ``residual``), followed by a look at
+the period it ends in: the measurement the next observation holds, the truth and true
+tracking error the reward and ``info`` report, and the position-error test, made there so
+that the step that takes a member too far ends its episode.
 """
 
 from __future__ import annotations
@@ -22,16 +22,13 @@ from typing import Any
 
 import numpy as np
 
+from .. import ops
 from ..control import registry
 from ..control.observation import SIZE, observe
 from ..experiments.ensemble import member as ensemble_member
-from ..kinematics import tracking_error
-from ..plants import build_batch
-from ..reference import make_reference
 from ..scenario import Scenario
-from ..sensors import Sensors
-from ..sim.plant import build_plant
-from ..types import BatchMeasurement, BatchRef, BatchTruth, Measurement, Plant, RefSample, Truth
+from ..sim.closed_loop import ClosedLoop, periods
+from ..types import Truth
 
 TRUTH: tuple[str, ...] = Truth._fields
 """The truth channels each step reports (the trace's, :class:`wmr_mj.types.Truth`)."""
@@ -62,78 +59,31 @@ class RewardWeights:
     effort: float = 0.001
 
 
-class _Lone:
-    """A scalar :class:`~wmr_mj.types.Plant` behind the batch interface, on (1,) arrays."""
-
-    def __init__(self, plant: Plant) -> None:
-        self.plant = plant
-
-    def measure(self) -> BatchMeasurement:
-        m = self.plant.measure()
-        return BatchMeasurement(m.t, *(np.array([v]) for v in m[1:]))
-
-    def truth(self) -> BatchTruth:
-        return BatchTruth(*(np.array([float(v)]) for v in self.plant.truth()))
-
-    def apply(self, tau_L: np.ndarray, tau_R: np.ndarray) -> None:
-        self.plant.apply(float(tau_L[0]), float(tau_R[0]))
-
-    def advance(self, dt: float, active: np.ndarray) -> None:
-        if active[0]:
-            self.plant.advance(dt)
-
-    def problems(self) -> dict[int, str]:
-        issue = self.plant.problem()
-        return {} if issue is None else {0: issue}
+def _flags(active: Any, n: int) -> np.ndarray:
+    """A loop's ``stops.active`` (a bool for a batch of one) as a fresh (n,) bool array."""
+    return np.array(active, dtype=bool).reshape(n)
 
 
-def _scalar_meas(m: BatchMeasurement) -> Measurement:
-    return Measurement(m.t, *(float(getattr(m, f)[0]) for f in Measurement._fields[1:]))
+def _column(value: Any) -> np.ndarray:
+    """A float (a cohort of one) or a (B,) array as a float64 (B,) array."""
+    return np.asarray(value, dtype=np.float64).reshape(-1)
 
 
 class _Cohort:
-    """Members started together: their plant, sensors, base controller, period index."""
+    """Members started together: their closed loop, and the period it stands at."""
 
-    def __init__(self, fleet: Fleet, slots: np.ndarray, scenarios: list[Scenario]) -> None:
+    def __init__(self, slots: np.ndarray, scenarios: list[Scenario], residual: str | None):
         self.slots = slots
-        self.scenarios = scenarios
-        B = len(scenarios)
-        s0 = scenarios[0]
-        self.lone = B == 1
-        self.scalar: Plant | None = build_plant(s0) if self.lone else None
-        self.plant: Any = _Lone(self.scalar) if self.scalar is not None else build_batch(scenarios)
-        self.sensors = Sensors(
-            [s.sensors for s in scenarios], fleet.dt, [s.seed for s in scenarios]
-        )
+        self.held = len(slots)  # slots still running this cohort's episodes
+        names = None if residual is None else [residual] * len(scenarios)
+        # the traces stay unrecorded: an episode reports each step's state, not a trace
+        self.loop = ClosedLoop(scenarios, names, final=True, record=False)
         self.limit = np.array([s.robot.torque_limit for s in scenarios])
-        self.divergence = np.array([s.divergence_error for s in scenarios])
-        self.active = np.ones(B, dtype=bool)
-        self.k = 0
-        self.fleet = fleet
-        self.meas = self.sensors.read(self.plant.measure())
-        self.base: Any = None
-        if fleet.residual is not None:
-            name = fleet.residual
-            params = [
-                s.controller.params.get(name) or registry.get(name).params_cls() for s in scenarios
-            ]
-            self.base = registry.get(name).factory(params, [s.robot for s in scenarios], fleet.dt)
-            m, r = self.inputs()
-            self.base.reset(m, r)
+        self.meas, self.ref = self.loop.read()
 
-    def inputs(self) -> tuple[Any, Any]:
-        """The measurement and reference sample the base controller reads now."""
-        f, k = self.fleet, self.k
-        t = k * f.dt
-        if self.lone:
-            return _scalar_meas(self.meas), RefSample(t, *f.ref_rows[k])
-        B = len(self.scenarios)
-        return self.meas, BatchRef(t, *(np.full(B, v) for v in f.ref_rows[k]))
-
-    def ref(self) -> BatchRef:
-        """The reference sample now, broadcast to the cohort."""
-        f, k = self.fleet, self.k
-        return BatchRef(k * f.dt, *(np.full(len(self.slots), v) for v in f.ref_rows[k]))
+    def look(self) -> tuple[Any, tuple[Any, Any, Any]]:
+        """Truth and true tracking error of the period the loop stands at."""
+        return self.loop.state(self.ref)
 
 
 class Fleet:
@@ -163,10 +113,7 @@ class Fleet:
         self.residual = residual
         self.reward = reward
         self.dt = scenario.plant.control_dt
-        self.periods = max(1, round(scenario.duration / self.dt))
-        t = np.arange(self.periods + 1) * self.dt
-        table = np.array(make_reference(scenario.reference).table(t))  # (7, periods + 1)
-        self.ref_rows: list[list[float]] = table.T.tolist()
+        self.periods = periods(scenario)
         self.member = np.zeros(size, dtype=np.int64)
         self.prev = np.zeros((size, 2))
         self._cohort: list[_Cohort | None] = [None] * size
@@ -184,7 +131,7 @@ class Fleet:
             self._leave(i)
         scenarios = [ensemble_member(self.scenario, int(k)) for k in members]
         idx = np.array(slots, dtype=np.int64)
-        c = _Cohort(self, idx, scenarios)
+        c = _Cohort(idx, scenarios, self.residual)
         self._cohorts.append(c)
         for j, i in enumerate(slots):
             self._cohort[i] = c
@@ -192,20 +139,21 @@ class Fleet:
         self.member[idx] = members
         self.prev[idx] = 0.0
         zero = np.zeros(len(slots))
-        info = self._info(c, c.plant.truth(), c.ref(), zero, zero)
-        return observe(c.meas, c.ref(), zero, zero), info
+        info = self._info(c, *c.look(), zero, zero)
+        return observe(c.meas, c.ref, zero, zero), info
 
     def _leave(self, slot: int) -> None:
         c = self._cohort[slot]
         if c is None:
             return
-        c.active[self._pos[slot]] = False
+        c.loop.stops.end(int(self._pos[slot]), c.loop.k)
         self._cohort[slot] = None
-        if not c.active.any():
+        c.held -= 1
+        if c.held == 0:
             self._cohorts.remove(c)
 
-    def step(self, action: np.ndarray, running: np.ndarray) -> tuple[Any, ...]:
-        """Advance the ``running`` slots one control period under ``action``, (size, 2).
+    def step(self, action: np.ndarray) -> tuple[Any, ...]:
+        """Advance every slot whose episode runs one control period under ``action``, (size, 2).
 
         Returns:
             ``(obs, reward, terminated, truncated, info, reasons)`` of every slot, (size, ...)
@@ -222,79 +170,72 @@ class Fleet:
         reasons: dict[int, str] = {}
         a = np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0)
         for c in list(self._cohorts):
-            go = c.active & running[c.slots]
+            go = _flags(c.loop.stops.active, len(c.slots))
             if not go.any():
                 continue
-            o, r, te, tr, inf, why = self._step_cohort(c, a[c.slots], go)
+            o, r, te, tr, inf = self._step_cohort(c, a[c.slots], go)
             rows = c.slots[go]
             obs[rows], reward[rows], term[rows], trunc[rows] = o[go], r[go], te[go], tr[go]
             for key in INFO_KEYS:
                 info[key][rows] = inf[key][go]
-            for j, text in why.items():
-                if go[j]:
-                    reasons[int(c.slots[j])] = text
+            for j in np.flatnonzero(go & te).tolist():
+                reasons[int(c.slots[j])] = str(c.loop.stops.reasons[j])
+            self.prev[rows] = a[c.slots][go]
             for j in np.flatnonzero(go & (te | tr)).tolist():
                 self._leave(int(c.slots[j]))
         return obs, reward, term, trunc, info, reasons
 
     def _step_cohort(self, c: _Cohort, a: np.ndarray, go: np.ndarray) -> tuple[Any, ...]:
-        dt, lim = self.dt, c.limit
+        """One period of cohort ``c`` (members ``go`` running) under actions ``a``, (B, 2)."""
+        loop, lim = c.loop, c.limit
+        B = len(c.slots)
         a_L, a_R = a[:, 0], a[:, 1]
-        t = c.k * dt
-        if c.base is not None:
-            m, r = c.inputs()
-            b_L, b_R = c.base.step(m, r)
+        if loop.controllers is not None:
+            b_L, b_R, internals = loop.control(c.meas, c.ref)
             tau_L = np.clip(b_L + a_L * lim, -lim, lim)
             tau_R = np.clip(b_R + a_R * lim, -lim, lim)
+            extra: tuple[Any, ...] = (internals,)
         else:
-            tau_L, tau_R = a_L * lim, a_R * lim
-        why: dict[int, str] = {}
-        bad = go & ~(np.isfinite(tau_L) & np.isfinite(tau_R))
-        for j in np.flatnonzero(bad).tolist():
-            why[j] = f"non-finite torque at t={t:.3f} s"
-        live = go & ~bad
-        tau_L, tau_R = np.where(live, tau_L, 0.0), np.where(live, tau_R, 0.0)
-        c.plant.apply(tau_L, tau_R)
-        c.plant.advance(dt, live)
-        failed = np.zeros(len(go), dtype=bool)
-        for j, issue in c.plant.problems().items():
-            if live[j]:
-                why[j] = f"{issue} at t={t + dt:.3f} s"
-                failed[j] = True
-        c.k += 1
-        c.meas = c.sensors.read(c.plant.measure())
-        tr, ref = c.plant.truth(), c.ref()
-        info = self._info(c, tr, ref, tau_L, tau_R)
-        e_x, e_y, e_th = info["e_x"], info["e_y"], info["e_theta"]
+            tau_L, tau_R, extra = a_L * lim, a_R * lim, ()
+        if loop.one:
+            loop.step(float(tau_L[0]), float(tau_R[0]), c.meas, c.ref, *extra)
+        else:
+            loop.step(tau_L, tau_R, c.meas, c.ref, *extra)
+        # a non-finite command never reaches the plant: the loop stops its member instead
+        sent = np.isfinite(tau_L) & np.isfinite(tau_R)
+        tau_L, tau_R = np.where(sent, tau_L, 0.0), np.where(sent, tau_R, 0.0)
+        c.meas, c.ref = loop.read()
+        tr, (e_x, e_y, e_th) = c.look()
         e2 = e_x * e_x + e_y * e_y
-        err = np.sqrt(e2)
-        far = live & ~failed & (err > c.divergence)
-        for j in np.flatnonzero(far).tolist():
-            why[j] = f"position error {err[j]:.2f} m > {c.divergence[j]} m at t={t + dt:.3f} s"
+        loop.stops.position(loop.k, loop.k * self.dt, ops.sqrt(e2))
         u_L, u_R = tau_L / lim, tau_R / lim
         w = self.reward
         reward = -(w.position * e2 + w.heading * (e_th * e_th) + w.effort * (u_L * u_L + u_R * u_R))
-        term = bad | failed | far
-        trunc = np.full(len(go), c.k >= self.periods)
-        self.prev[c.slots[go]] = a[go]
-        return observe(c.meas, ref, a_L, a_R), reward, term, trunc, info, why
+        term = go & ~_flags(loop.stops.active, B)
+        trunc = np.full(B, loop.k >= self.periods)
+        info = self._info(c, tr, (e_x, e_y, e_th), tau_L, tau_R)
+        return observe(c.meas, c.ref, a_L, a_R), _column(reward), term, trunc, info
 
     def _info(
-        self, c: _Cohort, tr: BatchTruth, ref: BatchRef, tau_L: np.ndarray, tau_R: np.ndarray
+        self,
+        c: _Cohort,
+        tr: Any,
+        error: tuple[Any, Any, Any],
+        tau_L: np.ndarray,
+        tau_R: np.ndarray,
     ) -> dict[str, np.ndarray]:
-        e_x, e_y, e_th = tracking_error(tr.x, tr.y, tr.theta, ref.x_r, ref.y_r, ref.theta_r)
         B = len(c.slots)
-        out = {"t": np.full(B, c.k * self.dt), "member": self.member[c.slots].astype(float)}
+        out = {"t": np.full(B, c.loop.k * self.dt), "member": self.member[c.slots].astype(float)}
         for key in TRUTH:
-            out[key] = np.asarray(getattr(tr, key), dtype=np.float64)
-        out["e_x"], out["e_y"], out["e_theta"] = e_x, e_y, e_th
-        out["tau_L"], out["tau_R"] = np.asarray(tau_L, float), np.asarray(tau_R, float)
+            out[key] = _column(getattr(tr, key))
+        out["e_x"], out["e_y"], out["e_theta"] = (_column(e) for e in error)
+        out["tau_L"], out["tau_R"] = _column(tau_L), _column(tau_R)
         return out
 
     def render_target(self, slot: int) -> Any:
         """The scalar plant (``model``, ``data``) of a lone slot's cohort, or None."""
         c = self._cohort[slot]
-        return None if c is None else c.scalar
+        return None if c is None or not c.loop.one else c.loop.plant
 
     def close(self) -> None:
         """Drop every cohort (plants and their MuJoCo data)."""

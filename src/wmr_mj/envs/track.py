@@ -20,6 +20,7 @@ from gymnasium import spaces
 
 from ..control.observation import SIZE, bounds
 from ..errors import InputError
+from ..reference import make_reference
 from ..scenario import Scenario, load_scenario
 from .fleet import Fleet, RewardWeights
 
@@ -154,7 +155,7 @@ class TrackEnv(gym.Env[np.ndarray, np.ndarray]):
         if not self._running:
             raise InputError("Track-v0: step: the episode has ended (or not begun); call reset()")
         a = np.asarray(action, dtype=np.float64).reshape(1, 2)
-        obs, reward, term, trunc, info, reasons = self.fleet.step(a, np.ones(1, dtype=bool))
+        obs, reward, term, trunc, info, reasons = self.fleet.step(a)
         out = {key: v[0].item() for key, v in info.items()}
         if 0 in reasons:
             out["reason"] = reasons[0]
@@ -175,13 +176,15 @@ class TrackEnv(gym.Env[np.ndarray, np.ndarray]):
                 from ..viz.camera import CameraObserver
 
                 name, width, height = self._camera_args
-                ref = np.array(self.fleet.ref_rows)  # (periods + 1, 7): x_r, y_r first
+                f = self.fleet
+                t = np.arange(f.periods + 1) * f.dt
+                x_r, y_r, *_ = make_reference(self.scenario.reference).table(t)
                 margin = 1.0  # m around the reference path
                 box = (
-                    float(ref[:, 0].min()) - margin,
-                    float(ref[:, 0].max()) + margin,
-                    float(ref[:, 1].min()) - margin,
-                    float(ref[:, 1].max()) + margin,
+                    float(x_r.min()) - margin,
+                    float(x_r.max()) + margin,
+                    float(y_r.min()) - margin,
+                    float(y_r.max()) + margin,
                 )
                 self._camera = CameraObserver(
                     self.scenario, name, width=width, height=height, video=False, extent=box

@@ -133,7 +133,7 @@ class TrackVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
         acts = np.asarray(actions, dtype=np.float64).reshape(n, 2)
         again = np.flatnonzero(self._autoreset).tolist()
         running = self._running & ~self._autoreset
-        obs, reward, term, trunc, info, reasons = self.fleet.step(acts, running)
+        obs, reward, term, trunc, info, reasons = self.fleet.step(acts)
         live = np.flatnonzero(running)
         infos = _batched({key: v[live] for key, v in info.items()}, live, n)
         if again:

@@ -112,12 +112,20 @@ class ClosedLoop:
 
     :meth:`period` runs one period with the scenarios' controllers; a caller that chooses the
     torques itself (a learning environment) calls :meth:`read`, then :meth:`step` with its
-    torques (and, if it used them, the controllers' :meth:`control`).
+    torques (and, if it used them, the controllers' :meth:`control`). Such a caller reports
+    the state each period ends in: after a step it calls :meth:`read` and :meth:`state` for
+    the next period and may test its position error at once
+    (:meth:`~wmr_mj.sim.stops.Stops.position`).
 
     Args:
         scenarios: the members (one :func:`wmr_mj.plants.structure_key`).
         names: each member's controller (registered names), or None for no controllers
             (the caller passes every period's torques to :meth:`step`).
+        final: hold one period more than each member's duration (its reference, and a run
+            that does not end at the duration's last period), so that a caller can read the
+            state after that period (:meth:`read`, :meth:`state`) and end the run itself.
+        record: keep the members' traces (False: no :attr:`writer`, so no observers and
+            no :meth:`results`; a caller that reads :meth:`state` needs none).
 
     Attributes:
         k: control periods done.
@@ -125,15 +133,23 @@ class ClosedLoop:
         plant: the scalar plant of a batch of one, else the batched plant.
         stops: which members still run and why the others stopped.
         build_s: wall seconds spent building the plant.
-        writer: the members' traces.
+        writer: the members' traces, or None (``record=False``).
     """
 
-    def __init__(self, scenarios: Sequence[Scenario], names: Sequence[str] | None) -> None:
+    def __init__(
+        self,
+        scenarios: Sequence[Scenario],
+        names: Sequence[str] | None,
+        *,
+        final: bool = False,
+        record: bool = True,
+    ) -> None:
         self.scenarios = list(scenarios)
         B = len(self.scenarios)
         first = self.scenarios[0]
         self.dt = dt = first.plant.control_dt
-        lengths = [periods(s) for s in self.scenarios]
+        extra = 1 if final else 0
+        lengths = [periods(s) + extra for s in self.scenarios]
         self.periods = N = max(lengths)
         start = time.perf_counter()
         batch, single = build_group(self.scenarios)
@@ -153,11 +169,13 @@ class ClosedLoop:
         self.sensors = Sensors([s.sensors for s in self.scenarios], dt, [s.seed for s in scenarios])
         self._ideal = self.sensors.ideal
         self.controllers = None if names is None else Controllers(self.scenarios, names, dt)
-        self.writer = TraceWriter(lengths)
+        self.writer = TraceWriter(lengths) if record else None
         self.stops = Stops([s.divergence_error for s in self.scenarios], lengths)
         self.k = 0
-        self._write = self.writer.write
+        self._write = None if self.writer is None else self.writer.write
         self._measure, self._truth = self.plant.measure, self.plant.truth
+        self._seen = -1  # the period whose truth and error :meth:`state` holds
+        self._state: tuple[Any, tuple[Any, Any, Any]] = ((), (0.0, 0.0, 0.0))
 
     def read(self) -> tuple[Any, Any]:
         """``(measurement, reference)`` of period :attr:`k`: what a controller reads now."""
@@ -168,6 +186,20 @@ class ClosedLoop:
                 meas = as_scalar(self.sensors.read(as_batch(meas)))
             return meas, RefSample(k * self.dt, *self._rows[k])
         return self.sensors.read(meas), BatchRef(k * self.dt, *self._R[:, k])
+
+    def state(self, ref: Any) -> tuple[Any, tuple[Any, Any, Any]]:
+        """Period :attr:`k`'s truth and true tracking error (13) against ``ref``: what it records.
+
+        Returns:
+            ``(truth, (e_x, e_y, e_theta))`` (m, m, rad), floats for a batch of one, else
+            (B,) arrays. Computed once a period: :meth:`step` of the same period reuses it
+            (give it the same ``ref``, the one :meth:`read` returned).
+        """
+        if self._seen != self.k:
+            tr = self._truth()
+            error = tracking_error(tr.x, tr.y, tr.theta, ref.x_r, ref.y_r, ref.theta_r)
+            self._state, self._seen = (tr, error), self.k
+        return self._state
 
     def control(self, meas: Any, ref: Any) -> tuple[Any, Any, Any]:
         """The scenarios' controllers on period :attr:`k`: ``(tau_L, tau_R, internals)``."""
@@ -201,12 +233,17 @@ class ClosedLoop:
         k = self.k
         dt = self.dt
         t = k * dt
-        tr = self._truth()
-        e_x, e_y, e_th = tracking_error(tr.x, tr.y, tr.theta, ref.x_r, ref.y_r, ref.theta_r)
+        if self._seen == k:
+            tr, (e_x, e_y, e_th) = self._state
+        else:
+            tr = self._truth()
+            e_x, e_y, e_th = tracking_error(tr.x, tr.y, tr.theta, ref.x_r, ref.y_r, ref.theta_r)
         one = self.one
-        if internals is _NANS and not one:
-            internals = np.full((len(_NANS), self.stops.size), np.nan)
-        self._write(sample(t, tr, ref, (e_x, e_y, e_th), (tau_L, tau_R), meas, internals))
+        write = self._write
+        if write is not None:
+            if internals is _NANS and not one:
+                internals = np.full((len(_NANS), self.stops.size), np.nan)
+            write(sample(t, tr, ref, (e_x, e_y, e_th), (tau_L, tau_R), meas, internals))
         self.k = k + 1
         stops = self.stops
         if not stops.control(k, t, tau_L, tau_R, ops.sqrt(e_x * e_x + e_y * e_y)):
@@ -280,17 +317,23 @@ class ClosedLoop:
         def buffer(i: int) -> np.ndarray | None:
             # members that diverged or ended before ``k`` are not looked at again
             looked_at = stops.reasons[i] is None and stops.used[i] >= k
-            return self.writer.buffer(i) if looked_at else None
+            return self._traces().buffer(i) if looked_at else None
 
         due, ended = schedule.fire_members(k, self.plant, buffer)
         for i in ended:
             stops.end(i, k)
         return due
 
+    def _traces(self) -> TraceWriter:
+        if self.writer is None:
+            raise ValueError("ClosedLoop: built with record=False, it keeps no traces")
+        return self.writer
+
     def results(self) -> tuple[list[dict[str, np.ndarray]], list[str | None]]:
         """Every member's trace and divergence reason (call when done)."""
         stops = self.stops
-        traces = [self.writer.trace(i, stops.used[i]) for i in range(stops.size)]
+        writer = self._traces()
+        traces = [writer.trace(i, stops.used[i]) for i in range(stops.size)]
         return traces, list(stops.reasons)
 
     def physics_steps(self) -> list[int]:

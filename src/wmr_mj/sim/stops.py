@@ -95,6 +95,17 @@ class Stops:
             return self.any_active()
         return True
 
+    def position(self, k: int, t: float, err: Any) -> bool:
+        """Stop members whose period-``k`` position error ``err`` (m) exceeds their limit.
+
+        The test :meth:`control` makes, made by a caller that looks at a period's state
+        before choosing its torques (a learning environment ends an episode there).
+
+        Returns:
+            Whether any member still runs.
+        """
+        return self.control(k, t, 0.0, 0.0, err)
+
     def plant(self, k: int, t: float, problems: Mapping[int, str]) -> None:
         """Stop members whose plant reported a problem after period ``k``, at time ``t``."""
         for i, issue in problems.items():
