@@ -35,6 +35,8 @@ import mujoco
 import numpy as np
 
 import wmr_mj
+from wmr_mj.plants.mujoco.lanes import ArrayLanes
+from wmr_mj.plants.mujoco.model import HISTORY
 from wmr_mj.plants.mujoco.stepping import PeriodStepper
 
 sys.path.insert(0, os.path.dirname(__file__))
@@ -60,7 +62,11 @@ def compile_shim() -> Any:
 
 
 class NativeRun:
-    """``PeriodStepper.run`` for Coulomb contact on uniform ground, stepping in C."""
+    """``PeriodStepper.run`` for Coulomb contact on uniform ground, stepping in C.
+
+    Anything else (a tyre model, patches, more steps than the sensor history holds, a lone
+    member on floats) goes to the Python stepping unchanged.
+    """
 
     def __init__(self, fn: Any) -> None:
         self.fn, self.seconds = fn, 0.0
@@ -69,14 +75,20 @@ class NativeRun:
     def method(self) -> Any:
         """A function to put in the class's place (bound as a method, unlike an instance)."""
 
-        def run(stepper: PeriodStepper, n: int, members: np.ndarray) -> None:
-            self(stepper, n, members)
+        def run(stepper: PeriodStepper, n: int, ids: list[int]) -> None:
+            self(stepper, n, ids)
 
         return run
 
-    def __call__(self, stepper: PeriodStepper, n: int, members: np.ndarray) -> None:
-        if stepper.contact is not None or stepper.patchy or n > 8:
-            self.python(stepper, n, members)
+    def __call__(self, stepper: PeriodStepper, n: int, ids: list[int]) -> None:
+        lanes = stepper.lanes
+        if (
+            stepper.contact is not None
+            or stepper.patchy
+            or n > HISTORY
+            or not isinstance(lanes, ArrayLanes)
+        ):
+            self.python(stepper, n, ids)
             return
         w = stepper.worlds
         if not hasattr(w, "addresses"):
@@ -84,25 +96,30 @@ class NativeRun:
                 np.array([m._address for m in w.models], dtype=np.uint64),
                 np.array([d._address for d in w.datas], dtype=np.uint64),
             )
-        ids = np.flatnonzero(members).astype(np.int64)
+        rows = np.array(ids, dtype=np.int64)
         models, datas = w.addresses  # type: ignore[attr-defined]
-        w.version += 1
+        w.version += 1  # as Worlds.gather counts the copy of Q, V, S the shim makes
         start = time.perf_counter()
         self.fn(
-            models.ctypes.data, datas.ctypes.data, ids.ctypes.data, len(ids), n,
+            models.ctypes.data, datas.ctypes.data, rows.ctypes.data, len(rows), n,
             w.Q.ctypes.data, w.V.ctypes.data, w.S.ctypes.data, w.H.ctypes.data,
         )  # fmt: skip
         self.seconds += time.perf_counter() - start
-        touch = w.touch_history(w.last_steps(n))
-        on = members[:, None]
-        sums, hit = np.zeros((len(members), 2)), np.zeros((len(members), 2), dtype=bool)
-        for j in range(n):  # in time order, as the Python loop sums them
-            f = np.where(on, touch[:, :, j], 0.0)
-            sums += f
-            hit |= f > 0.0
-        stepper.normal[ids] = sums[ids] / n
-        stepper.hit[ids] = hit[ids]
-        stepper.forces[ids] = 0.0
+        # the period's loads as PeriodStepper.run sums them: in time order, others at 0
+        touch = w.touch_history(w.last_steps(n))  # (B, 2, n)
+        on = lanes.mask(ids)
+        B = len(w.models)
+        sums, hit = np.zeros((B, 2)), np.zeros((B, 2), dtype=bool)
+        for j in range(n):
+            f = touch[:, :, j] if on is True else np.where(on[:, None], touch[:, :, j], 0.0)
+            sums = sums + f
+            hit = hit | (f > 0.0)
+        if on is True:
+            stepper.normal, stepper.hit = [sums / n], [hit]
+        else:
+            keep = on[:, None]
+            stepper.normal = [np.where(keep, sums / n, stepper.normal[0])]
+            stepper.hit = [np.where(keep, hit, stepper.hit[0])]
 
 
 def digest(runs: list[Any]) -> str:
