@@ -141,7 +141,7 @@ def _probes(hint: Any) -> list[Any]:
     if hint is float:
         return [-1.0, 0.0, 1e-9, 0.0015, 0.5, 2.0, 1e11]  # 0.0015: not whole physics steps
     if hint is int:
-        return [-1, 0]
+        return [-1, 0, 2**31]  # 2**31: past the C int MuJoCo keeps its counts in
     if hint is str:
         return ["?"]
     if origin is tuple:

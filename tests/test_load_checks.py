@@ -7,8 +7,10 @@ declaration. Errors cross worker processes intact.
 
 from __future__ import annotations
 
+import dataclasses
 import pickle
 import re
+import typing
 from concurrent.futures import ProcessPoolExecutor
 
 import pytest
@@ -16,11 +18,15 @@ import pytest
 import wmr_mj
 from wmr_mj.cli import main
 from wmr_mj.config import checks, scale
+from wmr_mj.config.ensemble import MAX_MEMBERS
 from wmr_mj.control import registry
 from wmr_mj.errors import InputError, OutputError, ParamError, WmrError
 from wmr_mj.plants.mujoco import MujocoParams, MujocoPlant
 from wmr_mj.plants.mujoco.model import spin_mass, wheel_geometry, wheels_yaw
+from wmr_mj.plants.mujoco.params import MAX_SOLVER_ITERATIONS
 from wmr_mj.plants.terrain import Terrain
+from wmr_mj.scenario import from_dict
+from wmr_mj.sensors import MAX_ENCODER_COUNTS
 from wmr_mj.types import Pose, RobotParams
 
 PATCH = '{shape = "circle", mu = 0.1, center = [%s, 0.0], radius = 1.0}'
@@ -48,7 +54,7 @@ LATE_OR_MISSING = [
     ("eval_window=[nan, 1.0]", "eval_window[0]: expected a finite number"),
     ("divergence_error=inf", "divergence_error: expected a finite number"),
     ("reference.v=1e400", "reference.v: expected a finite number"),
-    ("seed=-1", "seed: expected an integer >= 0"),
+    ("seed=-1", "seed: expected an integer in 0..2**128 - 1"),
     ("robot.r=1e-320", "robot: expected a robot MuJoCo can build (MuJoCo: mass and inertia of"),
     ("robot.r=1.3e154", "robot.r: expected a number of magnitude <= 1e+12, got 1.3e+154"),
     ("plant.mujoco.iterations=10000000000000", "iterations: expected a number of magnitude"),
@@ -109,6 +115,67 @@ def test_tire_relaxation_too_short_for_the_step(capsys):
     code, err = _run([*TIRE, "--set", "plant.mujoco.tire_relaxation_x=0.0001"], capsys)
     assert code == 2
     assert "plant.mujoco.tire_relaxation_x: expected a relaxation length >= " in err
+
+
+# ---------------------------------------------------------------- integer keys' bounds
+
+# Every integer key of a scenario and its range. MuJoCo keeps the solver's iterations as C
+# ints: an unbounded value got past the load into MuJoCo and failed there (exit 3).
+INTEGER_BOUNDS = {
+    "seed": (0, checks.MAX_SEED),
+    "sensors.encoder_counts": (0, MAX_ENCODER_COUNTS),
+    "ensemble.members": (1, MAX_MEMBERS),
+    "plant.mujoco.iterations": (1, MAX_SOLVER_ITERATIONS),
+    "plant.mujoco.ls_iterations": (1, MAX_SOLVER_ITERATIONS),
+    "plant.mujoco.noslip_iterations": (0, MAX_SOLVER_ITERATIONS),
+}
+HUGE = 99_999_999_999  # past a C int, under the 1e12 magnitude every number is held to
+TOO_LARGE = [
+    (key, value)
+    for key, (_, top) in INTEGER_BOUNDS.items()
+    for value in [top + 1, *([HUGE] if top + 1 < HUGE else [])]
+]
+
+
+def _integer_keys(obj, where: str = ""):
+    """The dotted keys of every ``int`` field in a loaded scenario's tables."""
+    if type(obj).__name__ == "ControllerConfig":
+        for name, params in obj.params.items():
+            yield from _integer_keys(params, f"controller.{name}")
+        return
+    hints = typing.get_type_hints(type(obj))
+    for f in dataclasses.fields(obj):
+        key = f"{where}.{f.name}" if where else f.name
+        value = getattr(obj, f.name)
+        if hints[f.name] is int and key != "member":  # member: set by the ensemble, no key
+            yield key
+        elif dataclasses.is_dataclass(value):
+            yield from _integer_keys(value, key)
+        elif isinstance(value, tuple) and value and dataclasses.is_dataclass(value[0]):
+            yield from _integer_keys(value[0], f"{key}[0]")
+
+
+def test_every_integer_key_has_an_upper_bound():
+    circle = {"shape": "circle", "mu": 0.1, "center": [0.0, 0.0], "radius": 1.0}
+    tables = {"plant": {"ideal": {}}, "terrain": {"patches": [circle]}}
+    s = from_dict(tables, "every table")
+    assert s.plant.ideal is not None and s.terrain.patches  # every table is walked
+    assert set(_integer_keys(s)) == set(INTEGER_BOUNDS)
+
+
+@pytest.mark.parametrize(("key", "value"), TOO_LARGE, ids=[f"{k}={v}" for k, v in TOO_LARGE])
+def test_an_integer_past_its_bound_is_one_line_exit_2(key, value, capsys):
+    code, err = _run(["--set", f"{key}={value}"], capsys)
+    assert code == 2, err
+    assert err.startswith(f"wmr-mj: error: bundled:dry_circle: {key}: expected an integer in "), err
+    assert f"got {value}" in err
+    assert len(err.strip().splitlines()) == 1 and "Traceback" not in err
+
+
+@pytest.mark.parametrize("key", list(INTEGER_BOUNDS))
+def test_an_integer_at_its_bound_loads(key):
+    low, top = INTEGER_BOUNDS[key]
+    assert _load_accepts({key: low}) and _load_accepts({key: top})
 
 
 # ---------------------------------------------------------------- the load copy vs the plant

@@ -284,6 +284,8 @@ def test_the_command_writes_json_report_and_an_overlay_run_accepts(tmp_path, cap
         (["--sampler", "grid"], "invalid choice"),
         (["--objective", "diverged"], "--objective 'diverged'"),
         (["--trials", "0"], "--trials: expected an integer >= 1"),
+        (["--judge-members", "100001"], "--judge-members: expected at most 100000, got 100001"),
+        (["--space", "plant.mujoco.iterations=int:1:99999999999"], "expected an integer in 1.."),
         (["--resume"], "--resume: needs --storage"),
         (["--storage", "study.db"], "expected an Optuna storage URL"),
         (["--params", "missing.toml"], "--params missing.toml: cannot read"),

@@ -17,6 +17,11 @@ import numpy as np
 from .errors import require
 from .types import BatchMeasurement
 
+MAX_ENCODER_COUNTS = 2**32
+"""Most encoder counts a wheel revolution: the finest encoders made (32-bit single-turn
+absolute ones). A finer step than ``2 pi / 2**32`` rad would sink below a float's resolution
+of the wheel angle a long run reaches, and quantise nothing."""
+
 
 @dataclass(frozen=True)
 class SensorParams:
@@ -54,7 +59,12 @@ class SensorParams:
         ):
             value = getattr(self, key)
             require(math.isfinite(value) and value >= 0, key, "a number >= 0", value)
-        require(self.encoder_counts >= 0, "encoder_counts", "an integer >= 0", self.encoder_counts)
+        require(
+            0 <= self.encoder_counts <= MAX_ENCODER_COUNTS,
+            "encoder_counts",
+            f"an integer in 0..{MAX_ENCODER_COUNTS} (0: a perfect encoder)",
+            self.encoder_counts,
+        )
 
     @property
     def ideal(self) -> bool:

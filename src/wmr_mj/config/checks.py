@@ -28,6 +28,10 @@ MAX_NAME_BYTES = 200
 """Longest scenario name, UTF-8 bytes: outputs are named ``NAME_CONTROLLER.metrics.json``
 and must stay within the file systems' 255 bytes."""
 
+MAX_SEED = 2**128 - 1
+"""Largest seed: 128 bits, the size of numpy's own fresh seeds (``SeedSequence().entropy``),
+room enough that seeds drawn at random never meet."""
+
 MIN_SENSOR_RATE = 1e-6
 """Slowest pose sensor, Hz (one sample in 11.6 days: slower is no sensor at all)."""
 
@@ -210,7 +214,7 @@ CHECKS: tuple[Check | Rule, ...] = (
           lambda c: f"[t0, t1] with 0 <= t0 < t1 and t0 < duration ({c.s.duration})"),
     Check("divergence_error", lambda c: c.value > 0, "a number > 0 (m)"),
     Check("settling_threshold", lambda c: c.value > 0, "a number > 0 (m)"),
-    Check("seed", lambda c: c.value >= 0, "an integer >= 0"),
+    Check("seed", lambda c: 0 <= c.value <= MAX_SEED, "an integer in 0..2**128 - 1"),
     Check("plant.physics_dt", lambda c: c.value > 0, "a number > 0 (s)"),
     Check("plant.control_dt", lambda c: c.value > 0, "a number > 0 (s)"),
     # Scale: what the run will cost (before anything divides by a tiny step).

@@ -300,8 +300,9 @@ def _check_args(
     ):
         if isinstance(value, bool) or not isinstance(value, int) or value < least:
             raise InputError(f"{flag}: expected an integer >= {least}, got {value!r}")
-    if members > MAX_MEMBERS or judge_members > MAX_MEMBERS:
-        raise InputError(f"--members: expected at most {MAX_MEMBERS}")
+    for flag, value in (("--members", members), ("--judge-members", judge_members)):
+        if value > MAX_MEMBERS:
+            raise InputError(f"{flag}: expected at most {MAX_MEMBERS}, got {value}")
 
 
 def _finish(

@@ -25,6 +25,11 @@ INTEGRATORS: dict[str, mujoco.mjtIntegrator] = {
 MAX_PHYSICS_DT = 1e-3
 """Longest physics step the plant accepts, s (contact and friction stay resolved below it)."""
 
+MAX_SOLVER_ITERATIONS = 10_000
+"""Most iterations a physics step's solver, line search or no-slip pass may be given: 100
+times MuJoCo's default solver budget, far beyond what a converging step uses, and well
+inside the C ``int`` MuJoCo keeps them in."""
+
 SLIP_GUARD = 1e-2
 """Smallest wheel surface speed ``|r psi|`` used as the slip denominator, m/s."""
 
@@ -177,15 +182,11 @@ class MujocoParams:
             "a number >= 0",
             self.tolerance,
         )
-        for key in ("iterations", "ls_iterations"):
+        top = MAX_SOLVER_ITERATIONS
+        for key, least in (("iterations", 1), ("ls_iterations", 1), ("noslip_iterations", 0)):
             value = getattr(self, key)
-            require(_is_int(value) and value >= 1, key, "an integer >= 1", value)
-        require(
-            _is_int(self.noslip_iterations) and self.noslip_iterations >= 0,
-            "noslip_iterations",
-            "an integer >= 0",
-            self.noslip_iterations,
-        )
+            ok = _is_int(value) and least <= value <= top
+            require(ok, key, f"an integer in {least}..{top}", value)
         require(
             self.integrator in INTEGRATORS,
             "integrator",
