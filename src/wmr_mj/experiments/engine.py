@@ -21,13 +21,14 @@ R = TypeVar("R")
 
 __all__ = ["CHUNK", "Engine", "LocalEngine", "check_memory", "chunks", "grouped_chunks"]
 
-CHUNK = 32
+CHUNK = 64
 """Members per unit of work (default of ``--chunk``), of any scenarios and controllers that
 share a model structure.
 
-A batch pays a fixed cost a control period for each numpy operation of its laws: 8 members
-cost as much a member as a lone run (7x bare ``mj_step``), 32 members 3x (docs/performance.md);
-16 members of ``wet_patch`` took 32 s in chunks of 8 and 21 s in one chunk."""
+A batch pays a fixed cost a control period for each numpy operation of its laws, shared by
+its members: a member of 8 costs more than a lone run, of 32 about 2.9x bare ``mj_step``, of
+64 about 2.2x (docs/performance.md). Fewer, larger chunks leave fewer workers busy on a small
+comparison; ``--chunk`` trades the one for the other."""
 
 
 class Engine(Protocol):
