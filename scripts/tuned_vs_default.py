@@ -7,7 +7,8 @@ Both files must come from the same scenarios and members (a suite run twice, onc
 difference tuned - default over the members (mean and its 95 % interval, the share of
 members where tuned is better, ties counting half), and the members that diverged in each.
 Then, within each file, every controller against ``uncompensated`` (the question the suites
-ask: does compensation help?), paired the same way. Metric values in metres are shown in mm.
+ask: does compensation help?), paired the same way. A diverged member is left out of a
+pair's mean and counted apart. Metric values in metres are shown in mm.
 """
 
 from __future__ import annotations
@@ -90,18 +91,23 @@ def tuned_table(default: dict[str, Any], tuned: dict[str, Any], metric: str, sca
 def baseline_table(results: dict[str, Any], metric: str, scale: float) -> str:
     """Markdown: every controller - ``uncompensated``, paired, within one file."""
     rows = [
-        f"| scenario | controller | - {BASELINE}, {metric} [95 %] | verdict |",
-        "|---|---|---|---|",
+        f"| scenario | controller | - {BASELINE}, {metric} [95 %] | diverged (it, {BASELINE}) "
+        "| verdict |",
+        "|---|---|---|---|---|",
     ]
     for scenario, ctrls in results.items():
         if BASELINE not in ctrls:
             continue
-        base, _ = values(ctrls[BASELINE], metric)
+        base, div_base = values(ctrls[BASELINE], metric)
         for name, res in ctrls.items():
             if name == BASELINE:
                 continue
-            st = paired(values(res, metric)[0], base)
-            rows.append(f"| `{scenario}` | `{name}` | {cell(st, scale)} | {verdict(st)} |")
+            mine, div = values(res, metric)
+            st = paired(mine, base)
+            rows.append(
+                f"| `{scenario}` | `{name}` | {cell(st, scale)} | {div}, {div_base} | "
+                f"{verdict(st)} |"
+            )
     return "\n".join(rows)
 
 
