@@ -347,3 +347,39 @@ def test_the_command_imports_none_of_its_commands_before_its_signal_handler():
     ours = [m for m in out.stdout.split() if m.startswith("wmr_mj")]
     assert ours == ["wmr_mj", "wmr_mj.cli", "wmr_mj.cli.entry", "wmr_mj.cli.main", "wmr_mj.errors"]
     assert not {"typing", "enum", "signal", "numpy"} & set(out.stdout.split()), out.stdout
+
+
+@pytest.mark.slow
+def test_sigterm_to_the_whole_group_ends_quietly(tmp_path, wmr_mj_exe):
+    # A batch scheduler's timeout signals every process of the job: the workers must die
+    # without a traceback each, and the command say its one line.
+    proc = subprocess.Popen(
+        [wmr_mj_exe, "compare", "dry_circle", "--controllers", "paper,uncompensated", "--members",
+         "4", "--workers", "2", "--chunk", "1", "--set", "duration=600",
+         "--json", str(tmp_path / "c.json")],
+        cwd=tmp_path,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+        env={**os.environ, "MUJOCO_GL": "egl"},
+    )  # fmt: skip
+    deadline = time.monotonic() + 60
+    workers: list[int] = []
+    try:
+        while len(workers) < 2 and time.monotonic() < deadline:
+            time.sleep(0.2)
+            workers = _children(proc.pid)
+        assert len(workers) >= 2, "the workers never started"
+        time.sleep(3.0)  # inside their chunks, more queued
+        os.killpg(proc.pid, signal.SIGTERM)
+        _, err = proc.communicate(timeout=60)
+        survivors = [w for w in workers if os.path.exists(f"/proc/{w}")]
+    finally:
+        for pid in [*workers, proc.pid]:
+            if os.path.exists(f"/proc/{pid}"):
+                os.kill(pid, signal.SIGKILL)
+        proc.wait()
+    assert proc.returncode == 143, (proc.returncode, err)
+    assert err.strip().splitlines() == ["wmr-mj: terminated"], err
+    assert survivors == []

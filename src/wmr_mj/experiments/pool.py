@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import os
 import pickle
+import signal
 from collections.abc import Callable, Sequence
 from concurrent.futures import Future, ProcessPoolExecutor, as_completed
 from concurrent.futures.process import BrokenProcessPool
@@ -23,6 +24,16 @@ R = TypeVar("R")
 
 MAX_RESTARTS = 3
 """Fresh pools one ``map`` may start after worker deaths before it gives up."""
+
+
+def _worker_signals() -> None:
+    """A worker leaves interrupts to its parent: SIGINT ignored, SIGTERM ends it at once.
+
+    A terminal's Ctrl-C and a batch scheduler's SIGTERM reach the whole process group; the
+    parent then stops the workers it no longer needs, and no worker prints a traceback.
+    """
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
 
 
 def _call(blob: bytes) -> Any:
@@ -90,7 +101,9 @@ class LocalEngine:
         # Pickled here, not in the pool's feeder thread: a pickling error there can hang
         # Python 3.11's pool at shutdown; here it is raised like any other error.
         blobs = [pickle.dumps((fn, items[i])) for i in pending]
-        executor = ProcessPoolExecutor(max_workers=min(self.workers, len(pending)))
+        executor = ProcessPoolExecutor(
+            max_workers=min(self.workers, len(pending)), initializer=_worker_signals
+        )
         try:
             futures: dict[Future[Any], int] = {
                 executor.submit(_call, blob): i for i, blob in zip(pending, blobs, strict=True)
