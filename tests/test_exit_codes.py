@@ -253,27 +253,42 @@ def _children(pid: int) -> list[int]:
         return [int(c) for c in f.read().split()]
 
 
-@pytest.mark.slow
-def test_sigterm_to_the_parent_alone_stops_its_workers(tmp_path, wmr_mj_exe):
-    # `kill PID` (or a scheduler's timeout) reaches the command, not its worker processes:
-    # they must not run their chunks to the end (here minutes) before the command exits.
-    # Two chunks for two workers (a controller's two members each): else they share one.
+def _long_compare(tmp_path, wmr_mj_exe, members: str, chunk: str, **popen):
+    """A 600 s compare on 2 workers, and its worker pids once both run inside their chunks."""
     proc = subprocess.Popen(
         [wmr_mj_exe, "compare", "dry_circle", "--controllers", "paper,uncompensated", "--members",
-         "2", "--workers", "2", "--chunk", "2", "--set", "duration=600",
+         members, "--workers", "2", "--chunk", chunk, "--set", "duration=600",
          "--json", str(tmp_path / "c.json")],
         cwd=tmp_path,
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
         env={**os.environ, "MUJOCO_GL": "egl"},
+        **popen,
     )  # fmt: skip
     deadline = time.monotonic() + 60
     workers: list[int] = []
+    while len(workers) < 2 and time.monotonic() < deadline:
+        time.sleep(0.2)
+        workers = _children(proc.pid)
+    return proc, workers
+
+
+def _kill_all(proc, workers: list[int]) -> None:
+    """SIGKILL whatever is left: a failure must not leave minutes of work running."""
+    for pid in [*workers, proc.pid]:
+        if os.path.exists(f"/proc/{pid}"):
+            os.kill(pid, signal.SIGKILL)
+    proc.wait()
+
+
+@pytest.mark.slow
+def test_sigterm_to_the_parent_alone_stops_its_workers(tmp_path, wmr_mj_exe):
+    # `kill PID` (or a scheduler's timeout) reaches the command, not its worker processes:
+    # they must not run their chunks to the end (here minutes) before the command exits.
+    # Two chunks for two workers (a controller's two members each): else they share one.
+    proc, workers = _long_compare(tmp_path, wmr_mj_exe, members="2", chunk="2")
     try:
-        while len(workers) < 2 and time.monotonic() < deadline:
-            time.sleep(0.2)
-            workers = _children(proc.pid)
         assert len(workers) >= 2, "the workers never started"
         time.sleep(3.0)  # inside their chunks
         start = time.monotonic()
@@ -281,11 +296,8 @@ def test_sigterm_to_the_parent_alone_stops_its_workers(tmp_path, wmr_mj_exe):
         _, err = proc.communicate(timeout=60)
         took = time.monotonic() - start
         survivors = [w for w in workers if os.path.exists(f"/proc/{w}")]
-    finally:  # a failure must not leave minutes of work running
-        for pid in [*workers, proc.pid]:
-            if os.path.exists(f"/proc/{pid}"):
-                os.kill(pid, signal.SIGKILL)
-        proc.wait()
+    finally:
+        _kill_all(proc, workers)
     assert proc.returncode == 143, (proc.returncode, err)
     assert took < 15.0, "the command waited for its workers' chunks"
     assert err.strip().splitlines()[-1] == "wmr-mj: terminated", err
@@ -353,33 +365,17 @@ def test_the_command_imports_none_of_its_commands_before_its_signal_handler():
 def test_sigterm_to_the_whole_group_ends_quietly(tmp_path, wmr_mj_exe):
     # A batch scheduler's timeout signals every process of the job: the workers must die
     # without a traceback each, and the command say its one line.
-    proc = subprocess.Popen(
-        [wmr_mj_exe, "compare", "dry_circle", "--controllers", "paper,uncompensated", "--members",
-         "4", "--workers", "2", "--chunk", "1", "--set", "duration=600",
-         "--json", str(tmp_path / "c.json")],
-        cwd=tmp_path,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-        start_new_session=True,
-        env={**os.environ, "MUJOCO_GL": "egl"},
-    )  # fmt: skip
-    deadline = time.monotonic() + 60
-    workers: list[int] = []
+    proc, workers = _long_compare(
+        tmp_path, wmr_mj_exe, members="4", chunk="1", start_new_session=True
+    )
     try:
-        while len(workers) < 2 and time.monotonic() < deadline:
-            time.sleep(0.2)
-            workers = _children(proc.pid)
         assert len(workers) >= 2, "the workers never started"
         time.sleep(3.0)  # inside their chunks, more queued
         os.killpg(proc.pid, signal.SIGTERM)
         _, err = proc.communicate(timeout=60)
         survivors = [w for w in workers if os.path.exists(f"/proc/{w}")]
     finally:
-        for pid in [*workers, proc.pid]:
-            if os.path.exists(f"/proc/{pid}"):
-                os.kill(pid, signal.SIGKILL)
-        proc.wait()
+        _kill_all(proc, workers)
     assert proc.returncode == 143, (proc.returncode, err)
     assert err.strip().splitlines() == ["wmr-mj: terminated"], err
     assert survivors == []

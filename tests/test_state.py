@@ -64,7 +64,7 @@ def test_hub_velocity_is_the_rigid_body_velocity_and_hubs_move_with_it() -> None
         for side in (1.0, -1.0):
             hx0, hy0 = state.hubs(side)
             hx1, hy1 = later.hubs(side)
-            v_along, v_across = state.hub_velocity(c, s, side)
+            ((v_along, v_across),) = state.hub_velocities(c, s, (side,))
             fd_x, fd_y = (hx1 - hx0) / dt, (hy1 - hy0) / dt
             assert math.isclose(v_along, fd_x * c + fd_y * s, abs_tol=1e-6)
             assert math.isclose(v_across, -fd_x * s + fd_y * c, abs_tol=1e-6)
@@ -76,7 +76,7 @@ def test_per_wheel_laws_on_floats_match_the_batch_columns() -> None:
     vel = RNG.normal(size=(2, n))
     batch = body_state(RNG.normal(size=(3, n)), q, vel, w, 0.2)
     c, s = np.cos(np.arange(n)), np.sin(np.arange(n))
-    along, across = batch.hub_velocity(c, s, SIDES)
+    ((along, across),) = batch.hub_velocities(c, s, (SIDES,))
     hx, hy = batch.hubs(SIDES)
     for i in range(n):
         one = body_state(
@@ -87,9 +87,8 @@ def test_per_wheel_laws_on_floats_match_the_batch_columns() -> None:
             0.2,
         )
         for col, side in enumerate((1.0, -1.0)):
-            assert _bits(
-                one.hub_velocity(float(c[i]), float(s[i]), side), (along[i, col], across[i, col])
-            )
+            (v,) = one.hub_velocities(float(c[i]), float(s[i]), (side,))
+            assert _bits(v, (along[i, col], across[i, col]))
             assert _bits(one.hubs(side), (hx[i, col], hy[i, col]))
         assert _bits(one.yaw, batch.yaw[i]) and _bits(one.spin, batch.spin[i])
 

@@ -99,18 +99,15 @@ class BodyState:
             norm = float(norm)
         return r11 / norm, -r01 / norm
 
-    def hub_velocity(self, c: Value, s: Value, side: Value) -> tuple[Value, Value]:
-        """The hubs' ground velocity along the unit heading ``(c, s)`` and across it, m/s.
-
-        Hub velocity = axle-centre velocity +- omega x (b R[:, 1]) (left +, right -); the
-        across component is positive to the left.
-        """
-        return self.hub_velocities(c, s, (side,))[0]
-
     def hub_velocities(
         self, c: Value, s: Value, sides: Sequence[Value]
     ) -> list[tuple[Value, Value]]:
-        """:meth:`hub_velocity` of each of ``sides`` (the terms common to them computed once)."""
+        """Each of ``sides``' hub ground velocity along the unit heading ``(c, s)`` and across it.
+
+        Hub velocity = axle-centre velocity +- omega x (b R[:, 1]) (left +, right -); the
+        across component is positive to the left, m/s. The terms common to the sides are
+        computed once.
+        """
         b = self.b
         rx = b * (self.oy * self.r21 - self.oz * self.r11)
         ry = b * (self.oz * self.r01 - self.ox * self.r21)

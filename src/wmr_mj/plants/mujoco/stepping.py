@@ -153,14 +153,12 @@ class PeriodStepper:
             if short:
                 # Sampled anew where the hubs are now, a short one may have room enough after
                 # all: mu is mu_at below each hub either way, the physics the same.
-                changed = fr.recenter(hx, hy, short)
-                for i, side in zip(*np.nonzero(changed), strict=True):
-                    w.set_mu(int(i), int(side), float(fr.mu[i, side]))
+                self._write_mu(fr.recenter(hx, hy, short))
                 ok = (fr.headroom(hx, hy).min(axis=1) > need).tolist()
             fast = [i for i in ids if uniform[i] or ok[i]]
             slow = [i for i in ids if not (uniform[i] or ok[i])]
         step, models, datas = mujoco.mj_step, w.models, w.datas
-        check: list[int] = []
+        check: list[int] = []  # the members whose whole period is checked (patchy ground)
         for i in fast:
             if patchy and not uniform[i]:
                 w.save(i)
@@ -179,9 +177,15 @@ class PeriodStepper:
                 self.counts["rolled_back"] += len(rolled)
             self.counts["whole"] += len(fast)
             self.counts["single"] += len(slow)
-        self.lanes.add_period_loads(k, fast, sums, hit, gathered=patchy and bool(check))
+        self.lanes.add_period_loads(k, fast, sums, hit, gathered=bool(check))
         if slow:
             self._one_by_one(k, slow, sums, hit)
+
+    def _write_mu(self, changed: np.ndarray) -> None:
+        """Write the sampler's ``mu`` into the models where ``changed`` (B, 2) says it moved."""
+        mu, set_mu = self.friction.mu, self.worlds.set_mu
+        for i, side in zip(*np.nonzero(changed), strict=True):
+            set_mu(int(i), int(side), float(mu[i, side]))
 
     def _one_by_one(self, k: int, ids: list[int], sums: Lane, hit: Lane) -> None:
         """``k`` single physics steps, friction sampled and written before each."""
@@ -192,9 +196,7 @@ class PeriodStepper:
         keep = on if on is True else on[:, None]
         for _ in range(k):
             hx, hy = L.hub_arrays()
-            changed = fr.sample(hx, hy, ids)
-            for i, side in zip(*np.nonzero(changed), strict=True):
-                w.set_mu(int(i), int(side), float(fr.mu[i, side]))
+            self._write_mu(fr.sample(hx, hy, ids))
             for i in ids:
                 step(models[i], datas[i])
             L.gather(ids)
