@@ -145,11 +145,7 @@ class TraceWriter:
         """Take one period's sample of (B,) arrays (see :func:`sample`)."""
         blk = self._block[self.written - self._k0]
         blk[0] = row[0]
-        try:  # every channel but t a (B,) array: one copy
-            blk[1:] = row[1:]
-        except ValueError:  # some channel a scalar (broadcast over the members)
-            for j, value in enumerate(row):
-                blk[j] = value
+        blk[1:] = row[1:]  # every channel but t a (B,) array (ClosedLoop.step): one copy
         self.written += 1
         if self.written - self._k0 == BLOCK_MANY:
             self.flush()
