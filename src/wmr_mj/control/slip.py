@@ -162,6 +162,7 @@ class SlipEstimator:
         # member-wise choice where the batch mixes both forms
         printed = [m == "printed" for m in methods]
         self._printed: Value = np.array(printed) if len(methods) > 1 else printed[0]
+        self._mixed = bool(ops.is_array(self._printed) and self._printed.any())
         self._r = r
         self._b = b
         self._min_speed = min_speed
@@ -175,12 +176,6 @@ class SlipEstimator:
             self._max_step = rate_limit * dt if rate_limit > 0.0 else math.inf
         self.s_L: Value = 0.0
         self.s_R: Value = 0.0
-        self._guard = {
-            "min_speed": self._min_speed,
-            "bound": self._bound,
-            "alpha": self._alpha,
-            "max_step": self._max_step,
-        }
 
     def reset(self, s_L: Value = 0.0, s_R: Value = 0.0) -> None:
         """Set the estimates (dimensionless)."""
@@ -201,12 +196,17 @@ class SlipEstimator:
                 meas.xdot, meas.ydot, meas.theta, meas.yaw_rate, v_L, v_R, b=b
             )
             den_L, den_R = v_L, v_R
-            if ops.is_array(self._printed) and self._printed.any():
+            if self._mixed:
                 p_L, p_R = slip_printed(meas.xdot, meas.theta, meas.yaw_rate, v_L, v_R, b=b)
                 c = ops.cos(meas.theta)
                 pick = self._printed
                 raw_L, raw_R = np.where(pick, p_L, raw_L), np.where(pick, p_R, raw_R)
                 den_L, den_R = np.where(pick, v_L * c, den_L), np.where(pick, v_R * c, den_R)
-        self.s_L = guarded_step(self.s_L, raw_L, den_L, **self._guard)
-        self.s_R = guarded_step(self.s_R, raw_R, den_R, **self._guard)
-        return self.s_L, self.s_R
+        lo, bound, alpha, top = self._min_speed, self._bound, self._alpha, self._max_step
+        self.s_L = s_L = guarded_step(
+            self.s_L, raw_L, den_L, min_speed=lo, bound=bound, alpha=alpha, max_step=top
+        )
+        self.s_R = s_R = guarded_step(
+            self.s_R, raw_R, den_R, min_speed=lo, bound=bound, alpha=alpha, max_step=top
+        )
+        return s_L, s_R

@@ -15,6 +15,7 @@ import contextlib
 import math
 from collections.abc import Sequence
 from contextlib import AbstractContextManager
+from dataclasses import fields
 from itertools import chain
 from typing import Any
 
@@ -26,6 +27,8 @@ from ...types import BatchMeasurement, BatchTruth, Measurement, Truth
 from .friction import FrictionSampler
 from .state import SIDES, BodyState, body_state
 from .worlds import Worlds
+
+_CONTACT_FIELDS = [i for i, f in enumerate(fields(BatchTruth)) if f.name.startswith("contact_")]
 
 Lane = list[Any]
 """A per-wheel quantity: ``[(B, 2) array]`` or ``[left, right]``."""
@@ -113,8 +116,10 @@ class ArrayLanes:
         """Read the members ``ids`` anew from their data (after they stepped)."""
         self.worlds.gather(ids)
 
-    def invalidate(self) -> None:
-        """Nothing: the rows are read after each step, and by ``refresh`` after edits."""
+    def start_speeds(self) -> Lane:
+        """Wheel speeds at the start of a period, rad/s (the rows, as last gathered)."""
+        w = self.worlds
+        return [w.V[:, w.wheel_v]]
 
     def body(self) -> BodyState:
         """The chassis state, as last gathered."""
@@ -142,10 +147,10 @@ class ArrayLanes:
         w = self.worlds
         return [w.S[:, w.touch]]
 
-    def contact_forces(self) -> tuple[Lane, Lane]:
-        """The floor's force on each wheel ``(x, y)`` in the world, N (minus the sensor's)."""
-        fw = -self.worlds.S[:, self._force_cols]  # (B, 4): x_L, x_R, y_L, y_R
-        return [fw[:, :2]], [fw[:, 2:]]
+    def contact_forces(self) -> tuple[Any, Any, Any, Any]:
+        """The floor's force on the wheels ``(x_L, x_R, y_L, y_R)``, world, (B,) each, N."""
+        fw = -self.worlds.S[:, self._force_cols].T  # (4, B): rows x_L, x_R, y_L, y_R
+        return fw[0], fw[1], fw[2], fw[3]
 
     def add_period_loads(
         self, k: int, ids: list[int], sums: Lane, hit: Lane, gathered: bool = False
@@ -179,16 +184,12 @@ class ArrayLanes:
             phi[:, 0], phi[:, 1], psi[:, 0], psi[:, 1],
         )  # fmt: skip
 
-    def truth(self, head: tuple[Any, ...], *wheels: Lane) -> BatchTruth:
-        """Ground truth: the chassis' fields ``head``, then per-wheel ones in the field order.
-
-        A contact flag (the fourth per-wheel quantity) becomes 1.0 / 0.0.
-        """
-        slip, mu, normal, hit, *rest = wheels
-        cols = [
-            a[0][:, j] for a in (slip, mu, normal, [hit[0].astype(float)], *rest) for j in (0, 1)
-        ]
-        return BatchTruth(*head, *cols)
+    def record(self, *fields: Any) -> BatchTruth:
+        """Ground truth from its fields in their order, (B,) each; contact flags to 1.0 / 0.0."""
+        values = list(fields)
+        for i in _CONTACT_FIELDS:
+            values[i] = values[i].astype(float)
+        return BatchTruth(*values)
 
     def finite(self) -> list[bool]:
         """Whether each member's ``qpos`` and ``qvel`` are finite."""
@@ -272,7 +273,7 @@ class FloatLanes:
 
     def of(self, array: np.ndarray) -> Lane:
         """A (1, 2) array as a per-wheel quantity."""
-        return list(array[0].tolist())
+        return array[0].tolist()
 
     def pair(self, left: Any, right: Any) -> Lane:
         """The left and the right wheel's values as a per-wheel quantity."""
@@ -304,9 +305,14 @@ class FloatLanes:
         """Read the data anew at the next access (after a step)."""
         self._body = None
 
-    def invalidate(self) -> None:
-        """Read the data anew at the next access (it may have been edited)."""
+    def start_speeds(self) -> Lane:
+        """Wheel speeds at the start of a period, rad/s, from the data (it may have been edited).
+
+        The rest of the state is read anew at its next access too.
+        """
         self._body = None
+        qvel, (left, right) = self._data.qvel, self._wv
+        return [float(qvel[left]), float(qvel[right])]
 
     def body(self) -> BodyState:
         """The chassis state now (read once after each change)."""
@@ -338,10 +344,8 @@ class FloatLanes:
 
     def wheel_speeds(self) -> Lane:
         """Wheel speeds relative to the chassis, rad/s."""
+        self.body()
         left, right = self._wv
-        if self._body is None:  # read just these (the start of a period needs no more)
-            qvel = self._data.qvel
-            return [float(qvel[left]), float(qvel[right])]
         v = self._v
         return [v[left], v[right]]
 
@@ -350,10 +354,10 @@ class FloatLanes:
         sd, (left, right) = self._data.sensordata, self._touch
         return [float(sd[left]), float(sd[right])]
 
-    def contact_forces(self) -> tuple[Lane, Lane]:
-        """The floor's force on each wheel ``(x, y)`` in the world, N (minus the sensor's)."""
+    def contact_forces(self) -> tuple[float, float, float, float]:
+        """The floor's force on the wheels ``(x_L, x_R, y_L, y_R)``, world axes, N."""
         sd, f = self._data.sensordata.tolist(), self._force
-        return [-sd[f[0]], -sd[f[1]]], [-sd[f[2]], -sd[f[3]]]
+        return -sd[f[0]], -sd[f[1]], -sd[f[2]], -sd[f[3]]
 
     def add_period_loads(
         self, k: int, ids: list[int], sums: Lane, hit: Lane, gathered: bool = False
@@ -367,7 +371,7 @@ class FloatLanes:
             return
         s_L, s_R = sums
         h_L, h_R = hit
-        for f_L, f_R in self.worlds.touch_loads(0, k):
+        for f_L, f_R in zip(*self.worlds.touch_loads(0, k), strict=True):
             s_L += f_L
             s_R += f_R
             h_L = h_L or f_L > 0.0
@@ -382,15 +386,17 @@ class FloatLanes:
             t, body.x, body.y, theta, body.vx, body.vy, body.oz, q[p_L], q[p_R], v[w_L], v[w_R]
         )
 
-    def truth(self, head: tuple[Any, ...], *wheels: Lane) -> Truth:
-        """Ground truth: the chassis' fields ``head``, then per-wheel ones in the field order."""
-        slip, mu, normal, hit, F_x, F_y, angle = wheels
-        return Truth(*head, *slip, *mu, *normal, *hit, *F_x, *F_y, *angle)
+    record = Truth
+    """Ground truth from its fields in their order, floats (``contact_*`` bools)."""
 
     def finite(self) -> list[bool]:
         """Whether the member's ``qpos`` and ``qvel`` are finite."""
         self.body()
-        return [all(map(math.isfinite, self._q)) and all(map(math.isfinite, self._v))]
+        q, v = self._q, self._v
+        # a sum of finite floats is finite unless it overflows (then the entries are asked)
+        if math.isfinite(sum(q) + sum(v)):
+            return [True]
+        return [all(map(math.isfinite, q)) and all(map(math.isfinite, v))]
 
     def live_mu(self, friction: FrictionSampler) -> Lane:
         """The sampler's friction below each wheel now."""

@@ -33,7 +33,7 @@ def saturate(tau: Value, limit: Value) -> tuple[Value, Value]:
         The saturated torque and whether the command was not finite.
     """
     bad = ops.logical_not(ops.isfinite(tau))
-    return _smaller(limit, _larger(-limit, ops.where(bad, 0.0, tau))), bad
+    return ops.clip(ops.where(bad, 0.0, tau), -limit, limit), bad
 
 
 def torque_speed_limit(tau: Value, psi: Value, limit: Value, no_load_speed: Value) -> Value:

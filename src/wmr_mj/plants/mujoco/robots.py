@@ -27,7 +27,7 @@ from .friction import FrictionSampler
 from .lanes import ArrayLanes, FloatLanes, col
 from .motor import saturate, torque_speed_limit
 from .params import SLIP_GUARD
-from .state import wheel_slip
+from .state import EACH_SIDE, wheel_slip
 from .stepping import PeriodStepper
 from .worlds import Member, Worlds
 
@@ -82,7 +82,8 @@ class MujocoRobots:
         L: Any = FloatLanes(w) if lone else ArrayLanes(w)
         self.lanes = L
         n = len(members)
-        self._r = col(L.members([m.robot.r for m in members]))
+        self._r_each = L.members([m.robot.r for m in members])  # m
+        self._r = col(self._r_each)
         self._limit = col(L.members([m.robot.torque_limit for m in members]))  # N m
         self._psi0 = col(L.members([m.params.motor_no_load_speed for m in members]))  # rad/s
         spin = np.array([w.spin_mass(i, m.robot.r) for i, m in enumerate(members)])
@@ -213,12 +214,10 @@ class MujocoRobots:
     def step_period(self, n: int, ids: list[int]) -> None:
         """Take ``n`` physics steps of the members ``ids``; the motor limit at the start."""
         L = self.lanes
-        L.invalidate()  # a lone member's data may have been edited
         limit, psi0 = self._limit, self._psi0
-        tau = [
-            torque_speed_limit(c, psi, limit, psi0)
-            for c, psi in zip(self._cmd, L.wheel_speeds(), strict=True)
-        ]
+        tau = []
+        for c, psi in zip(self._cmd, L.start_speeds(), strict=True):
+            tau.append(torque_speed_limit(c, psi, limit, psi0))
         L.set_torques(ids, tau)
         self.stepper.run(n, ids)
         yaw = L.body().yaw
@@ -249,32 +248,29 @@ class MujocoRobots:
         return L.measurement(float(latest) * self.physics_dt, L.body(), self._theta)
 
     def truth(self) -> Any:
-        """Ground truth (``docs/physics.md``): a :class:`~wmr_mj.types.Truth` or a batch's."""
+        """Ground truth (``docs/physics.md``): a :class:`~wmr_mj.types.Truth` or a batch's.
+
+        Computed a wheel at a time on per-member values (floats, or (B,) columns), in the
+        record's field order: no per-wheel lists to build and take apart every period.
+        """
         L, st = self.lanes, self.stepper
         body, theta = L.body(), self._theta
         c, s = ops.cos(theta), ops.sin(theta)
-        r, psi = self._r, L.wheel_speeds()
-        coulomb = self.contact is None
-        if coulomb:
-            fwx, fwy = L.contact_forces()
-            cc, cs = (c, s) if type(c) is float else (col(c), col(s))
-            F_x, F_y = [], []
-        else:
-            F_x, F_y = st.forces_x, st.forces_y  # the tyre model's, period means
-        slip, angle = [], []
-        for j, (V_x, V_y) in enumerate(body.hub_velocities(c, s, L.sides)):
-            slip.append(wheel_slip(r * psi[j], V_x, SLIP_GUARD))
-            angle.append(slip_angle(V_y, V_x, SLIP_GUARD))
-            if coulomb:
-                x, y = fwx[j], fwy[j]
-                F_x.append(x * cc + y * cs)
-                F_y.append(y * cc - x * cs)
-        fr = self.friction
+        (V_xL, V_yL), (V_xR, V_yR) = body.hub_velocities(c, s, EACH_SIDE)
+        psi_L, psi_R = L.columns(L.wheel_speeds())
+        r, fr = self._r_each, self.friction
         mu = L.of(fr.mu_below(*L.hub_arrays())) if st.patchy else L.of(fr.mu)
-        head = (
-            body.x, body.y, theta, body.vx * c + body.vy * s, body.oz, -body.vx * s + body.vy * c
+        if self.contact is None:
+            x_L, x_R, y_L, y_R = L.contact_forces()  # the floor's on each wheel, world axes
+            F = (x_L * c + y_L * s, x_R * c + y_R * s, y_L * c - x_L * s, y_R * c - x_R * s)
+        else:
+            F = L.columns(st.forces_x, st.forces_y)  # the tyre model's, period means
+        return L.record(
+            body.x, body.y, theta, body.vx * c + body.vy * s, body.oz, -body.vx * s + body.vy * c,
+            wheel_slip(r * psi_L, V_xL, SLIP_GUARD), wheel_slip(r * psi_R, V_xR, SLIP_GUARD),
+            *L.columns(mu, st.normal, st.hit), *F,
+            slip_angle(V_yL, V_xL, SLIP_GUARD), slip_angle(V_yR, V_xR, SLIP_GUARD),
         )  # fmt: skip
-        return L.truth(head, slip, mu, st.normal, st.hit, F_x, F_y, angle)
 
     def problems(self) -> dict[int, str]:
         """Members that must stop: a bad command, a non-finite state, a MuJoCo warning."""

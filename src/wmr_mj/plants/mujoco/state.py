@@ -24,6 +24,9 @@ from ...ops import Value
 SIDES = np.array([1.0, -1.0])
 """Sign of each wheel's hub offset along the body ``y`` axis: left ``+b``, right ``-b``."""
 
+EACH_SIDE = (1.0, -1.0)
+"""The same signs one wheel at a time: per-wheel results shaped as the per-member values."""
+
 
 def per_wheel(centre: Value, side: Value, offset: Value) -> Value:
     """``centre + side offset``: a float for a float ``side``, (B, 2) for ``side = SIDES``."""
@@ -114,7 +117,15 @@ class BodyState:
         along, across = rx * c + ry * s, ry * c - rx * s
         vx, vy = self.vx, self.vy
         v_fwd, v_lat = vx * c + vy * s, -vx * s + vy * c
-        return [(per_wheel(v_fwd, side, along), per_wheel(v_lat, side, across)) for side in sides]
+        if isinstance(sides[0], np.ndarray):  # (B,) columns against SIDES: (B, 2)
+            v_fwd, v_lat = v_fwd[:, None], v_lat[:, None]
+            along, across = along[:, None], across[:, None]
+        # per_wheel's sum written out, and a loop, not a comprehension (its frame costs more
+        # than the sums on floats): this runs every period and every tyre step
+        out = []
+        for side in sides:
+            out.append((v_fwd + side * along, v_lat + side * across))
+        return out
 
 
 # Rotation entries r_IJ = BASE + COEF (q_a q_b + SIGN q_c q_d), row-major, quaternion (w, x, y, z):

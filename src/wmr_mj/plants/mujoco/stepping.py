@@ -32,6 +32,9 @@ from .worlds import Worlds
 _ZERO = repeat(0.0)
 """The threshold of a touch: a load above 0 N."""
 
+_NO_FORCES: tuple[Lane, Lane] = ([], [])
+"""The tyre forces' sums under Coulomb contact: none (never written)."""
+
 
 class PeriodStepper:
     """Steps the members of a batch, or a lone member on floats (see the module's docstring).
@@ -101,7 +104,7 @@ class PeriodStepper:
         on: Any = True if len(ids) == self._size else L.mask(ids)
         # (fresh lists of the templates: their entries are replaced, never changed in place)
         sums, hit, zero = self._zero[:], self._false[:], self._zero
-        fsum = (zero[:], zero[:]) if self.contact is not None else ([], [])
+        fsum = (zero[:], zero[:]) if self.contact is not None else _NO_FORCES
         patchy = self.patchy and not all(self._uniform[i] for i in ids)
         if patchy:
             start_x, start_y = L.hub_arrays()

@@ -185,8 +185,8 @@ class Worlds:
             for i in ids:
                 ctrl[i][acts] = rows[i]
 
-    def touch_loads(self, i: int, k: int) -> list[tuple[float, float]]:
-        """Member ``i``'s normal loads ``(L, R)`` (N) of its last ``k`` steps, oldest first.
+    def touch_loads(self, i: int, k: int) -> tuple[list[float], list[float]]:
+        """Member ``i``'s normal loads (left, right) of its last ``k`` steps, oldest first, N.
 
         Read from the member's sensor history itself (no copy into H), for a lone member.
         """
@@ -195,11 +195,10 @@ class Worlds:
         t_L, t_R = self._t_L, self._t_R
         first = newest + 1 - k
         if first >= 0:  # the k steps lie in one piece of the ring
-            left = h[t_L + first : t_L + newest + 1].tolist()
-            return list(zip(left, h[t_R + first : t_R + newest + 1].tolist(), strict=True))
-        ring_L, ring_R = h[t_L : t_L + HISTORY].tolist(), h[t_R : t_R + HISTORY].tolist()
-        pos = [(newest + j) % HISTORY for j in range(1 - k, 1)]
-        return [(ring_L[p], ring_R[p]) for p in pos]
+            last = newest + 1
+            return h[t_L + first : t_L + last].tolist(), h[t_R + first : t_R + last].tolist()
+        pos = (newest + np.arange(1 - k, 1)) % HISTORY
+        return h[t_L + pos].tolist(), h[t_R + pos].tolist()
 
     def torques(self) -> np.ndarray:
         """Every member's motor commands, (B, 2) N m."""
