@@ -4,17 +4,20 @@ The control laws, sensors and reference are written once over values that are ei
 Python float (a batch of one: numpy on size-1 arrays costs a microsecond an operation, the
 laws' plain arithmetic on floats a few tens of nanoseconds) or a float64 array with a
 leading batch axis. ``+ - * /`` are IEEE-exact in both. The functions here pick ``math`` for
-floats and numpy for arrays only where the two agree bit for bit on this platform
-(``sin``, ``cos``, ``tan``, ``sqrt``, ``floor``, ``fmod``, ``atan``, float ``%``: checked by
-``tests/test_ops.py``); where they do not (``exp``, ``tanh``, ``arctan2``, ``hypot``), floats
-go through numpy too.
+floats and numpy for arrays only where the two agree bit for bit: always for ``sqrt``,
+``floor``, ``fmod`` and float ``%`` (exact or correctly rounded); for ``sin``, ``cos``, ``tan``
+and ``atan`` where this machine's numpy agrees with its libm, which :func:`libm_agrees` probes
+at import (numpy picks its implementation by the CPU: with AVX-512 its ``tan`` and
+``arctan`` differ from libm's in the last bit). Elsewhere (``exp``, ``tanh``, ``arctan2``,
+``hypot``, and a probe that disagrees) floats go through numpy too. ``tests/test_ops.py``
+checks the float and array forms against each other.
 Selections are written as the comparisons they stand for, so NaN passes the same way.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any, TypeAlias
 
 import numpy as np
@@ -31,6 +34,35 @@ def is_array(x: object) -> bool:
 
 
 _ND = np.ndarray
+
+
+def libm_agrees(libm: Callable[[float], float], ufunc: np.ufunc) -> bool:
+    """Whether ``libm`` on floats and numpy's ``ufunc`` on arrays give the same bits here.
+
+    Probed on 4,504 arguments spread over the laws' range (uniform in [-30, 30] and in
+    [-1.6, 1.6], small ones near 0, signed zeros and +-pi), about 2 ms.
+    """
+    rng = np.random.default_rng(0)
+    x = np.concatenate([
+        rng.uniform(-30, 30, 3000), rng.uniform(-1.6, 1.6, 1000), rng.normal(0, 1e-3, 500),
+        [0.0, -0.0, math.pi, -math.pi],
+    ])  # fmt: skip
+    with np.errstate(all="ignore"):
+        a = ufunc(x)
+    b = np.array([libm(v) for v in x.tolist()])
+    return bool(
+        np.array_equal(a, b, equal_nan=True) and np.array_equal(np.signbit(a), np.signbit(b))
+    )
+
+
+LIBM = {
+    "sin": libm_agrees(math.sin, np.sin),
+    "cos": libm_agrees(math.cos, np.cos),
+    "tan": libm_agrees(math.tan, np.tan),
+    "atan": libm_agrees(math.atan, np.arctan),
+}
+"""Which of libm's functions floats take (where they agree with numpy on this machine)."""
+_SIN, _COS, _TAN, _ATAN = LIBM["sin"], LIBM["cos"], LIBM["tan"], LIBM["atan"]
 # The functions a lone run calls most first ask ``type(x) is float`` (25 ns) and only then
 # ``isinstance(x, np.ndarray)`` (70-110 ns here): some 120 such calls a control period.
 
@@ -38,14 +70,14 @@ _ND = np.ndarray
 def cos(x: Value) -> Value:
     """``cos(x)``, x in rad."""
     if type(x) is float or not isinstance(x, _ND):
-        return math.cos(x)
+        return math.cos(x) if _COS else float(np.cos(x))
     return np.cos(x)
 
 
 def sin(x: Value) -> Value:
     """``sin(x)``, x in rad."""
     if type(x) is float or not isinstance(x, _ND):
-        return math.sin(x)
+        return math.sin(x) if _SIN else float(np.sin(x))
     return np.sin(x)
 
 
@@ -161,16 +193,16 @@ def arctan2(y: Value, x: Value) -> Value:
 
 
 def arctan(x: Value) -> Value:
-    """``atan(x)``, rad (libm's agrees with numpy's here: ``tests/test_ops.py``)."""
+    """``atan(x)``, rad (libm's for floats where it agrees with numpy's: :data:`LIBM`)."""
     if type(x) is float or not isinstance(x, _ND):
-        return math.atan(x)
+        return math.atan(x) if _ATAN else float(np.arctan(x))
     return np.arctan(x)
 
 
 def tan(x: Value) -> Value:
-    """``tan(x)`` (libm's agrees with numpy's here: ``tests/test_ops.py``)."""
+    """``tan(x)`` (libm's for floats where it agrees with numpy's: :data:`LIBM`)."""
     if type(x) is float or not isinstance(x, _ND):
-        return math.tan(x)
+        return math.tan(x) if _TAN else float(np.tan(x))
     return np.tan(x)
 
 

@@ -100,8 +100,8 @@ def slip_angle(v_y: Array, v_x: Array, guard: float = 1e-2) -> ops.Value:
         if isinstance(v_y, np.ndarray) or isinstance(v_x, np.ndarray):
             return np.arctan(np.asarray(v_y, dtype=float) / np.maximum(np.abs(v_x), guard))
         v_y, v_x = float(v_y), float(v_x)
-    # one wheel on floats: the same bits as an element of an array (ops.arctan is math.atan)
-    return math.atan(ops.div(v_y, max(abs(v_x), guard)))
+    # one wheel on floats: the same bits as an element of an array (ops.arctan)
+    return ops.arctan(ops.div(v_y, max(abs(v_x), guard)))
 
 
 def relax(u: Array, v_slip: Array, v_ref: Array, sigma: Array, dt: float) -> np.ndarray:
@@ -151,7 +151,9 @@ def fiala_pure(stiffness_slip: Array, f_max: Array) -> np.ndarray:
         s, f_max = np.asarray(s, dtype=float), np.asarray(f_max, dtype=float)
     ok = f_max > 0.0
     x = ops.absolute(s) / (3.0 * ops.denominator(f_max, ok))
-    mag = ops.where(x >= 1.0, f_max, f_max * (1.0 - (1.0 - ops.minimum(x, 1.0)) ** 3))
+    t = 1.0 - ops.minimum(x, 1.0)
+    # t t t, not t ** 3: numpy's power on arrays need not round as libm's pow does on floats
+    mag = ops.where(x >= 1.0, f_max, f_max * (1.0 - t * t * t))
     return ops.scalar(ops.where(ok, ops.copysign(mag, s), 0.0))
 
 
