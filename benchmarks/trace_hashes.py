@@ -63,16 +63,29 @@ def main() -> int:
     got = hashes(a.duration)
     if a.write:
         with open(a.write, "w") as f:
-            json.dump({"duration": a.duration, "hashes": got}, f, indent=0, sort_keys=True)
+            record = {"duration": a.duration, "machine": machine(), "hashes": got}
+            json.dump(record, f, indent=0, sort_keys=True)
         print(f"{len(got)} hashes written to {a.write}")
         return 0
     with open(a.check) as f:
-        want = json.load(f)["hashes"]
+        recorded = json.load(f)
+    want = recorded["hashes"]
     bad = sorted(k for k in want if got.get(k) != want[k])
     print(f"{len(want) - len(bad)}/{len(want)} hashes unchanged")
     for k in bad[:20]:
         print(f"  changed: {k}")
+    if bad and recorded.get("machine") != machine():
+        print(f"  (recorded on {recorded.get('machine')}, checked on {machine()}: numpy picks")
+        print("   its SIMD code by the CPU, so such digests may differ without any change)")
     return 1 if bad else 0
+
+
+def machine() -> str:
+    """numpy's version and the SIMD extensions it uses here (digests depend on both)."""
+    from numpy._core._multiarray_umath import __cpu_features__ as features
+
+    found = [k for k in ("AVX2", "AVX512F", "AVX512_SKX", "AVX512_ICL") if features.get(k)]
+    return f"numpy {np.__version__}, {' '.join(found) or 'no AVX2'}"
 
 
 if __name__ == "__main__":
