@@ -45,3 +45,27 @@ def test_position_stops_a_member_at_once(short) -> None:
     assert loop.stops.position(0, 0.0, err)
     assert loop.stops.active.tolist() == [True, False]
     assert loop.stops.reasons[1] is not None and loop.stops.reasons[1].startswith("position error")
+
+
+@pytest.mark.parametrize("name", ["icy_patch", "wet_patch_fiala", "wet_patch_mf"])
+@pytest.mark.parametrize("size", [1, 3])
+def test_the_traces_truth_a_block_at_a_time_is_the_truth_of_each_period(
+    short, name: str, size: int
+) -> None:
+    # The trace takes the plant's truth a block of periods at a time, from inputs recorded
+    # each period; the plant's truth() now gives it at once. Every field, bit for bit.
+    scenarios = [member(short(name, 1.2), k) for k in range(size)]
+    runs = wmr_mj.simulate_batch(scenarios, controller="paper")
+    loop = ClosedLoop(scenarios, ["paper"] * size, record=False)
+    n = len(runs[0].trace["t"])
+    assert n > 512, "the run should span more than one block of a lone trace"
+    for k in range(n):
+        meas, ref = loop.read()
+        tr, _ = loop.state(ref)
+        for field in type(tr)._fields if size == 1 else tr.__dataclass_fields__:
+            got = np.atleast_1d(np.asarray(getattr(tr, field), dtype=float))
+            want = np.array([run.trace[field][k] for run in runs])
+            assert np.array_equal(got, want, equal_nan=True), f"{field} at period {k}"
+            assert np.array_equal(np.signbit(got), np.signbit(want)), f"{field} at period {k}"
+        tau_L, tau_R, internals = loop.control(meas, ref)
+        loop.step(tau_L, tau_R, meas, ref, internals)

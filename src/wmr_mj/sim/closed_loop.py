@@ -29,7 +29,7 @@ from ..observe import Observer, Schedule
 from ..reference import make_reference
 from ..scenario import Scenario
 from ..sensors import Sensors
-from ..types import INTERNAL_CHANNELS, BatchRef, RefSample
+from ..types import INTERNAL_CHANNELS, BatchRef, BatchTruth, RefSample, Truth
 from .plant import build_group
 from .stops import Stops
 from .trace import CHANNELS, TraceWriter, as_batch, as_scalar, sample, take_measurement, take_ref
@@ -37,6 +37,14 @@ from .trace import CHANNELS, TraceWriter, as_batch, as_scalar, sample, take_meas
 Progress = Callable[[float], None]
 
 _NANS = (math.nan,) * len(INTERNAL_CHANNELS)
+
+
+def _no_truth(size: int) -> Any:
+    """A truth of NaN: what a sample holds until its block's truth is filled in."""
+    if size == 1:
+        return Truth(*(math.nan,) * len(Truth._fields))
+    nan = np.full(size, np.nan)
+    return BatchTruth(*(nan,) * len(Truth._fields))
 
 
 def periods(scenario: Scenario) -> int:
@@ -169,7 +177,13 @@ class ClosedLoop:
         self.sensors = Sensors([s.sensors for s in self.scenarios], dt, [s.seed for s in scenarios])
         self._ideal = self.sensors.ideal
         self.controllers = None if names is None else Controllers(self.scenarios, names, dt)
-        self.writer = TraceWriter(lengths) if record else None
+        # A plant that computes its truth a block at a time records its truth's inputs
+        # each period; the trace's truth channels are filled from them a block at a time.
+        block = getattr(self.plant, "truth_block", None) if record else None
+        self._inputs = None if block is None else self.plant.truth_inputs
+        self._pending = None if block is None else _no_truth(B)
+        inputs = 0 if self._inputs is None else len(self._inputs())
+        self.writer = TraceWriter(lengths, block, inputs) if record else None
         self.stops = Stops([s.divergence_error for s in self.scenarios], lengths)
         self.k = 0
         self._write = None if self.writer is None else self.writer.write
@@ -233,7 +247,16 @@ class ClosedLoop:
         k = self.k
         dt = self.dt
         t = k * dt
-        if self._seen == k:
+        extra: Any = ()
+        if self._inputs is not None:  # the truth's inputs now, the truth a block at a time
+            extra = self._inputs()
+            tr = self._pending
+            if self._seen == k:
+                e_x, e_y, e_th = self._state[1]
+            else:  # the pose is the first three inputs
+                x, y, theta = extra[0], extra[1], extra[2]
+                e_x, e_y, e_th = tracking_error(x, y, theta, ref.x_r, ref.y_r, ref.theta_r)
+        elif self._seen == k:
             tr, (e_x, e_y, e_th) = self._state
         else:
             tr = self._truth()
@@ -243,7 +266,7 @@ class ClosedLoop:
         if write is not None:
             if internals is _NANS and not one:
                 internals = np.full((len(_NANS), self.stops.size), np.nan)
-            write(sample(t, tr, ref, (e_x, e_y, e_th), (tau_L, tau_R), meas, internals))
+            write(sample(t, tr, ref, (e_x, e_y, e_th), (tau_L, tau_R), meas, internals), extra)
         self.k = k + 1
         stops = self.stops
         if not stops.control(k, t, tau_L, tau_R, ops.sqrt(e_x * e_x + e_y * e_y)):

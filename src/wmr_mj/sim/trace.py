@@ -10,14 +10,14 @@ periods it ran).
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, fields
 from typing import Any
 
 import numpy as np
 
 from ..scenario import Scenario
-from ..types import INTERNAL_CHANNELS, BatchMeasurement, BatchRef, Measurement, RefSample
+from ..types import INTERNAL_CHANNELS, BatchMeasurement, BatchRef, Measurement, RefSample, Truth
 
 BLOCK_ONE = 512
 """Control periods of a lone member's samples collected before they go into its trace."""
@@ -75,6 +75,10 @@ Controller: tau_* (commanded, saturated), and the internals (NaN where a control
 none)."""
 
 
+_TRUTH_ROWS = [CHANNELS.index(f) for f in Truth._fields]
+"""The rows of the truth's fields, in their order (a channel is named after its field)."""
+
+
 @dataclass
 class Run:
     """The result of one simulation.
@@ -114,38 +118,55 @@ class TraceWriter:
     members' buffers a block at a time: one numpy conversion a block, not a strided column
     write every period.
 
+    A plant that computes its truth a block at a time (``truth``: its ``truth_block``) gives
+    each sample the inputs of its truth instead (``extra``); the sample's truth channels are
+    then filled from them when the block goes into the buffers.
+
     Args:
         lengths: each member's periods (the buffer's columns).
+        truth: the plant's ``truth_block``, or None (the samples hold the truth itself).
+        inputs: how many values :meth:`write` takes in ``extra`` (with ``truth``).
     """
 
-    def __init__(self, lengths: Sequence[int]) -> None:
-        C = len(CHANNELS)
+    def __init__(
+        self,
+        lengths: Sequence[int],
+        truth: Callable[[np.ndarray], Sequence[Any]] | None = None,
+        inputs: int = 0,
+    ) -> None:
+        C = self._C = len(CHANNELS)
         self.size = len(lengths)
         self.bufs = [np.full((C, int(n)), np.nan) for n in lengths]
         self.lengths = [int(n) for n in lengths]
         self.written = 0
         """Periods written so far (in the buffers or in the block)."""
         self._k0 = 0
+        self._truth = truth
+        self._width = C + (inputs if truth is not None else 0)
         if self.size == 1:
             self._flat: list[Any] = []
             self._extend = self._flat.extend
             self.write = self._write_floats
         else:
-            self._block = np.full((BLOCK_MANY, C, self.size), np.nan)
+            self._block = np.full((BLOCK_MANY, self._width, self.size), np.nan)
             self.write = self._write_arrays
 
-    def _write_floats(self, row: tuple[Any, ...]) -> None:
-        """Take one period's sample of floats (see :func:`sample`)."""
+    def _write_floats(self, row: tuple[Any, ...], extra: Sequence[Any] = ()) -> None:
+        """Take one period's sample of floats (see :func:`sample`) and its truth inputs."""
         self._extend(row)
+        self._extend(extra)
         self.written += 1
         if self.written - self._k0 == BLOCK_ONE:
             self.flush()
 
-    def _write_arrays(self, row: tuple[Any, ...]) -> None:
-        """Take one period's sample of (B,) arrays (see :func:`sample`)."""
+    def _write_arrays(self, row: tuple[Any, ...], extra: Sequence[Any] = ()) -> None:
+        """Take one period's sample of (B,) arrays (see :func:`sample`) and its truth inputs."""
         blk = self._block[self.written - self._k0]
         blk[0] = row[0]
-        blk[1:] = row[1:]  # every channel but t a (B,) array (ClosedLoop.step): one copy
+        C = self._C
+        blk[1:C] = row[1:]  # every channel but t a (B,) array (ClosedLoop.step): one copy
+        if extra:
+            blk[C:] = extra
         self.written += 1
         if self.written - self._k0 == BLOCK_MANY:
             self.flush()
@@ -155,17 +176,25 @@ class TraceWriter:
         k0, k = self._k0, self.written
         if k == k0:
             return
+        C, truth = self._C, self._truth
         if self.size == 1:
             buf = self.bufs[0]
             flat = np.fromiter(self._flat, np.float64, len(self._flat))
-            buf[:, k0:k] = flat.reshape(k - k0, buf.shape[0]).T
+            rows = flat.reshape(k - k0, self._width).T  # (width, periods)
+            buf[:, k0:k] = rows[:C]
+            if truth is not None:
+                buf[_TRUTH_ROWS, k0:k] = truth(rows[C:])
             self._flat.clear()
         else:
+            block = self._block[: k - k0]
+            if truth is not None:  # (periods, inputs, B) -> (inputs, periods, B)
+                fields = truth(block[:, C:].transpose(1, 0, 2))
+                block[:, _TRUTH_ROWS] = np.stack(fields, axis=1)
             # every channel of a row is written each period: no need to clear the block
             for i, buf in enumerate(self.bufs):
                 stop = min(k, self.lengths[i])
                 if stop > k0:
-                    buf[:, k0:stop] = self._block[: stop - k0, :, i].T
+                    buf[:, k0:stop] = block[: stop - k0, :C, i].T
         self._k0 = k
 
     def buffer(self, member: int) -> np.ndarray:

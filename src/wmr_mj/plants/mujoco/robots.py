@@ -21,14 +21,12 @@ import numpy as np
 from ... import ops
 from ...errors import ParamError
 from ..timing import whole_steps
-from ..tire import slip_angle
 from .contact import TireContact, TyreLaw, check_stiffness
 from .friction import FrictionSampler
 from .lanes import ArrayLanes, FloatLanes, col
 from .motor import saturate, torque_speed_limit
-from .params import SLIP_GUARD
-from .state import EACH_SIDE, wheel_slip
 from .stepping import PeriodStepper
+from .truth import truth_fields
 from .worlds import Member, Worlds
 
 
@@ -83,6 +81,7 @@ class MujocoRobots:
         self.lanes = L
         n = len(members)
         self._r_each = L.members([m.robot.r for m in members])  # m
+        self._b_each = L.members([m.robot.b for m in members])  # m
         self._r = col(self._r_each)
         self._limit = col(L.members([m.robot.torque_limit for m in members]))  # N m
         self._psi0 = col(L.members([m.params.motor_no_load_speed for m in members]))  # rad/s
@@ -247,30 +246,37 @@ class MujocoRobots:
         latest = steps.max() if isinstance(steps, np.ndarray) else steps
         return L.measurement(float(latest) * self.physics_dt, L.body(), self._theta)
 
-    def truth(self) -> Any:
-        """Ground truth (``docs/physics.md``): a :class:`~wmr_mj.types.Truth` or a batch's.
-
-        Computed a wheel at a time on per-member values (floats, or (B,) columns), in the
-        record's field order: no per-wheel lists to build and take apart every period.
-        """
+    def truth_inputs(self) -> tuple[Any, ...]:
+        """What the truth needs now, :data:`~.truth.INPUTS` in order (floats, or (B,) each)."""
         L, st = self.lanes, self.stepper
-        body, theta = L.body(), self._theta
-        c, s = ops.cos(theta), ops.sin(theta)
-        (V_xL, V_yL), (V_xR, V_yR) = body.hub_velocities(c, s, EACH_SIDE)
-        psi_L, psi_R = L.columns(L.wheel_speeds())
-        r, fr = self._r_each, self.friction
+        body, fr = L.body(), self.friction
         mu = L.of(fr.mu_below(*L.hub_arrays())) if st.patchy else L.of(fr.mu)
-        if self.contact is None:
-            x_L, x_R, y_L, y_R = L.contact_forces()  # the floor's on each wheel, world axes
-            F = (x_L * c + y_L * s, x_R * c + y_R * s, y_L * c - x_L * s, y_R * c - x_R * s)
-        else:
-            F = L.columns(st.forces_x, st.forces_y)  # the tyre model's, period means
-        return L.record(
-            body.x, body.y, theta, body.vx * c + body.vy * s, body.oz, -body.vx * s + body.vy * c,
-            wheel_slip(r * psi_L, V_xL, SLIP_GUARD), wheel_slip(r * psi_R, V_xR, SLIP_GUARD),
-            *L.columns(mu, st.normal, st.hit), *F,
-            slip_angle(V_yL, V_xL, SLIP_GUARD), slip_angle(V_yR, V_xR, SLIP_GUARD),
+        # Coulomb: the floor's force on each wheel, world axes; else the tyre model's means
+        coulomb = self.contact is None
+        forces = L.contact_forces() if coulomb else L.columns(st.forces_x, st.forces_y)
+        return (
+            body.x, body.y, self._theta, body.vx, body.vy, body.ox, body.oy, body.oz,
+            body.r01, body.r11, body.r21,
+            *L.columns(L.wheel_speeds(), mu, st.normal, st.hit), *forces,
         )  # fmt: skip
+
+    def truth(self) -> Any:
+        """Ground truth (``docs/physics.md``): a :class:`~wmr_mj.types.Truth` or a batch's."""
+        fields = truth_fields(self.truth_inputs(), self._r_each, self._b_each, self.contact is None)
+        return self.lanes.record(*fields)
+
+    def truth_block(self, inputs: np.ndarray) -> tuple[np.ndarray, ...]:
+        """The truth of many periods at once from their :meth:`truth_inputs`.
+
+        Args:
+            inputs: (inputs, periods) for a lone member, (inputs, periods, B) for a batch.
+
+        Returns:
+            The fields of :class:`~wmr_mj.types.Truth` in order, (periods,) or (periods, B)
+            each (``contact_*`` 1.0 / 0.0): the bits :meth:`truth` gives period by period.
+        """
+        with np.errstate(all="ignore"):  # members that diverged carry NaN; they stopped
+            return truth_fields(tuple(inputs), self._r_each, self._b_each, self.contact is None)
 
     def problems(self) -> dict[int, str]:
         """Members that must stop: a bad command, a non-finite state, a MuJoCo warning."""

@@ -107,25 +107,55 @@ class BodyState:
     ) -> list[tuple[Value, Value]]:
         """Each of ``sides``' hub ground velocity along the unit heading ``(c, s)`` and across it.
 
-        Hub velocity = axle-centre velocity +- omega x (b R[:, 1]) (left +, right -); the
-        across component is positive to the left, m/s. The terms common to the sides are
-        computed once.
+        See :func:`hub_velocities_of` (this state's velocities and rotation), m/s.
         """
-        b = self.b
-        rx = b * (self.oy * self.r21 - self.oz * self.r11)
-        ry = b * (self.oz * self.r01 - self.ox * self.r21)
-        along, across = rx * c + ry * s, ry * c - rx * s
-        vx, vy = self.vx, self.vy
-        v_fwd, v_lat = vx * c + vy * s, -vx * s + vy * c
-        if isinstance(sides[0], np.ndarray):  # (B,) columns against SIDES: (B, 2)
-            v_fwd, v_lat = v_fwd[:, None], v_lat[:, None]
-            along, across = along[:, None], across[:, None]
-        # per_wheel's sum written out, and a loop, not a comprehension (its frame costs more
-        # than the sums on floats): this runs every period and every tyre step
-        out = []
-        for side in sides:
-            out.append((v_fwd + side * along, v_lat + side * across))
-        return out
+        return hub_velocities_of(
+            self.vx, self.vy, (self.ox, self.oy, self.oz), (self.r01, self.r11, self.r21),
+            self.b, c, s, sides,
+        )  # fmt: skip
+
+
+def hub_velocities_of(
+    vx: Value,
+    vy: Value,
+    rate: tuple[Value, Value, Value],
+    axle: tuple[Value, Value, Value],
+    b: Value,
+    c: Value,
+    s: Value,
+    sides: Sequence[Value],
+) -> list[tuple[Value, Value]]:
+    """Each of ``sides``' hub ground velocity along the unit heading ``(c, s)`` and across it.
+
+    Hub velocity = axle-centre velocity +- omega x (b R[:, 1]) (left +, right -); the across
+    component is positive to the left, m/s. The terms common to the sides are computed once.
+
+    Args:
+        vx: world velocity of the axle centre along x, m/s.
+        vy: world velocity of the axle centre along y, m/s.
+        rate: world angular velocity ``(ox, oy, oz)``, rad/s.
+        axle: the body ``y`` axis in the world, ``(r01, r11, r21)``.
+        b: half track, m.
+        c: the unit heading's x component.
+        s: the unit heading's y component.
+        sides: :data:`EACH_SIDE` (results shaped as the values), or ``(SIDES,)`` with (B,)
+            values ((B, 2) results).
+    """
+    ox, oy, oz = rate
+    r01, r11, r21 = axle
+    rx = b * (oy * r21 - oz * r11)
+    ry = b * (oz * r01 - ox * r21)
+    along, across = rx * c + ry * s, ry * c - rx * s
+    v_fwd, v_lat = vx * c + vy * s, -vx * s + vy * c
+    if isinstance(sides[0], np.ndarray):  # (B,) columns against SIDES: (B, 2)
+        v_fwd, v_lat = v_fwd[:, None], v_lat[:, None]
+        along, across = along[:, None], across[:, None]
+    # per_wheel's sum written out, and a loop, not a comprehension (its frame costs more
+    # than the sums on floats): this runs every period and every tyre step
+    out = []
+    for side in sides:
+        out.append((v_fwd + side * along, v_lat + side * across))
+    return out
 
 
 # Rotation entries r_IJ = BASE + COEF (q_a q_b + SIGN q_c q_d), row-major, quaternion (w, x, y, z):
