@@ -166,7 +166,8 @@ class ClosedLoop:
         t_grid = np.arange(N) * dt
         if single is not None:
             table = make_reference(first.reference).table(t_grid)  # 7 arrays of n
-            self._rows = list(zip(*(c.tolist() for c in table), strict=True))
+            columns = (c.tolist() for c in table)
+            self._refs = list(map(RefSample, t_grid.tolist(), *columns))
             self.plant: Any = single
         else:
             # every member's reference in one (7, N, B) block, a member at a time
@@ -198,7 +199,7 @@ class ClosedLoop:
         if self.one:
             if not self._ideal:
                 meas = as_scalar(self.sensors.read(as_batch(meas)))
-            return meas, RefSample(k * self.dt, *self._rows[k])
+            return meas, self._refs[k]
         return self.sensors.read(meas), BatchRef(k * self.dt, *self._R[:, k])
 
     def state(self, ref: Any) -> tuple[Any, tuple[Any, Any, Any]]:

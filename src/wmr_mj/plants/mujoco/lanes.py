@@ -94,10 +94,6 @@ class ArrayLanes:
         """Zero member ``i``'s wheels of a per-wheel quantity, in place."""
         lane[0][i] = 0.0
 
-    def anywhere(self, lane: Lane) -> bool:
-        """Whether a per-wheel flag holds at any wheel of any member."""
-        return bool(lane[0].any())
-
     def mask(self, ids: Sequence[int]) -> Value:
         """True when ``ids`` are every member, else a (B,) bool array of them."""
         if len(ids) == self.size:
@@ -242,6 +238,9 @@ class FloatLanes:
     def __init__(self, worlds: Worlds) -> None:
         self.worlds = w = worlds
         self._model, self._data = w.models[0], w.datas[0]
+        d = self._data
+        # MjData's arrays, read once: each attribute access builds a new view (pybind11)
+        self._qpos, self._qvel, self._ctrl, self._sd = d.qpos, d.qvel, d.ctrl, d.sensordata
         self._qa, self._va = w.root_q.start, w.root_v.start
         self._wq, self._wv, self._touch = w.wheel_q, w.wheel_v, w.touch
         f = w.force
@@ -287,10 +286,6 @@ class FloatLanes:
         """Zero both wheels of a per-wheel quantity, in place."""
         lane[:] = [0.0, 0.0]
 
-    def anywhere(self, lane: Lane) -> bool:
-        """Whether a per-wheel flag holds at either wheel."""
-        return bool(lane[0] or lane[1])
-
     def mask(self, ids: Sequence[int]) -> Value:
         """True (the member steps whenever the plant does)."""
         return True
@@ -311,15 +306,15 @@ class FloatLanes:
         The rest of the state is read anew at its next access too.
         """
         self._body = None
-        qvel, (left, right) = self._data.qvel, self._wv
+        qvel, (left, right) = self._qvel, self._wv
         return [float(qvel[left]), float(qvel[right])]
 
     def body(self) -> BodyState:
         """The chassis state now (read once after each change)."""
         body = self._body
         if body is None:
-            q, v, d = self._q, self._v, self._data
-            q[:], v[:] = d.qpos.tolist(), d.qvel.tolist()
+            q, v = self._q, self._v
+            q[:], v[:] = self._qpos.tolist(), self._qvel.tolist()
             a, va = self._qa, self._va
             body = self._body = body_state(
                 (q[a], q[a + 1], q[a + 2]),
@@ -351,12 +346,12 @@ class FloatLanes:
 
     def touch(self) -> Lane:
         """Normal loads of the last step, N."""
-        sd, (left, right) = self._data.sensordata, self._touch
+        sd, (left, right) = self._sd, self._touch
         return [float(sd[left]), float(sd[right])]
 
     def contact_forces(self) -> tuple[float, float, float, float]:
         """The floor's force on the wheels ``(x_L, x_R, y_L, y_R)``, world axes, N."""
-        sd, f = self._data.sensordata.tolist(), self._force
+        sd, f = self._sd.tolist(), self._force
         return -sd[f[0]], -sd[f[1]], -sd[f[2]], -sd[f[3]]
 
     def add_period_loads(
@@ -410,7 +405,7 @@ class FloatLanes:
 
     def set_torques(self, ids: list[int], tau: Lane) -> None:
         """Write the motor commands, N m."""
-        ctrl, (left, right) = self._data.ctrl, self._acts
+        ctrl, (left, right) = self._ctrl, self._acts
         ctrl[left], ctrl[right] = tau
 
     def wrench_rows(self) -> Lane:

@@ -83,7 +83,8 @@ class MujocoRobots:
         self._r_each = L.members([m.robot.r for m in members])  # m
         self._b_each = L.members([m.robot.b for m in members])  # m
         self._r = col(self._r_each)
-        self._limit = col(L.members([m.robot.torque_limit for m in members]))  # N m
+        self._limit_each = L.members([m.robot.torque_limit for m in members])  # N m
+        self._limit = col(self._limit_each)
         self._psi0 = col(L.members([m.params.motor_no_load_speed for m in members]))  # rad/s
         spin = np.array([w.spin_mass(i, m.robot.r) for i, m in enumerate(members)])
         self.contact: TireContact | None = None
@@ -97,6 +98,7 @@ class MujocoRobots:
             self.contact = TireContact(law.member(0) if lone else law, L)
         self.friction = FrictionSampler([m.terrain for m in members])
         self.stepper = PeriodStepper(w, L, self.friction, self.contact, physics_dt, self._r)
+        self._mu_copy: tuple[int, Any] = (-1, None)  # (the sampler's writes, mu per wheel)
         self._all, self._size = list(range(n)), n
         self._cmd = L.zeros()
         self._bad: list[str | None] = [None] * n
@@ -189,15 +191,11 @@ class MujocoRobots:
 
     def command(self, tau_L: Any, tau_R: Any) -> None:
         """Command wheel torques (N m, one a member); saturated, a non-finite one replaced by 0."""
-        L, limit = self.lanes, self._limit
-        cmd, bad = [], []
-        for tau in L.pair(tau_L, tau_R):  # (a loop: map() of a Python function costs twice)
-            c, b = saturate(tau, limit)
-            cmd.append(c)
-            bad.append(b)
-        self._cmd = cmd
-        if L.anywhere(bad):
-            bad_L, bad_R = L.columns(bad)
+        L, limit = self.lanes, self._limit_each
+        c_L, bad_L = saturate(tau_L, limit)
+        c_R, bad_R = saturate(tau_R, limit)
+        self._cmd = L.pair(c_L, c_R)
+        if ops.any_true(bad_L | bad_R):
             given = zip(L.each(bad_L), L.each(bad_R), L.each(tau_L), L.each(tau_R), strict=True)
             for i, (left, right, t_L, t_R) in enumerate(given):
                 if (left or right) and self._bad[i] is None:
@@ -250,7 +248,12 @@ class MujocoRobots:
         """What the truth needs now, :data:`~.truth.INPUTS` in order (floats, or (B,) each)."""
         L, st = self.lanes, self.stepper
         body, fr = L.body(), self.friction
-        mu = L.of(fr.mu_below(*L.hub_arrays())) if st.patchy else L.of(fr.mu)
+        if st.patchy:
+            mu = L.of(fr.mu_below(*L.hub_arrays()))
+        else:  # the sampler's, copied again only after it changed
+            if self._mu_copy[0] != fr.writes:
+                self._mu_copy = (fr.writes, L.of(fr.mu))
+            mu = self._mu_copy[1]
         # Coulomb: the floor's force on each wheel, world axes; else the tyre model's means
         coulomb = self.contact is None
         forces = L.contact_forces() if coulomb else L.columns(st.forces_x, st.forces_y)
