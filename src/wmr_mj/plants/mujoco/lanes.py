@@ -128,11 +128,6 @@ class ArrayLanes:
             self._hubs = (w.version, *w.body().hubs(SIDES))
         return self._hubs[1], self._hubs[2]
 
-    def wheel_angles(self) -> Lane:
-        """Wheel angles, rad."""
-        w = self.worlds
-        return [w.Q[:, w.wheel_q]]
-
     def wheel_speeds(self) -> Lane:
         """Wheel speeds relative to the chassis, rad/s."""
         w = self.worlds
@@ -330,12 +325,6 @@ class FloatLanes:
         body = self.body()
         (lx, ly), (rx, ry) = body.hubs(1.0), body.hubs(-1.0)
         return np.array([[lx, rx]]), np.array([[ly, ry]])
-
-    def wheel_angles(self) -> Lane:
-        """Wheel angles, rad."""
-        self.body()
-        q, (left, right) = self._q, self._wq
-        return [q[left], q[right]]
 
     def wheel_speeds(self) -> Lane:
         """Wheel speeds relative to the chassis, rad/s."""
