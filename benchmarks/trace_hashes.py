@@ -1,8 +1,11 @@
 """Hash every bundled scenario's trace under every closed-loop controller, alone and batched.
 
 A refactor of the loop or the plant must leave these bits unchanged:
-``python benchmarks/trace_hashes.py --write tests/data/trace_hashes.json`` records them,
-``python benchmarks/trace_hashes.py --check tests/data/trace_hashes.json`` compares.
+``python benchmarks/trace_hashes.py --write tests/data/trace_hashes.json`` records them for
+this kind of machine (beside those of other machines in the file),
+``python benchmarks/trace_hashes.py --check tests/data/trace_hashes.json`` compares with
+this machine's record. numpy picks its SIMD code by the CPU, so the digests belong to a numpy
+version and its SIMD extensions (:func:`machine`); record from the commit before the change.
 Runs are cut to ``--duration`` seconds (default 3 s) to keep the check to a minute or two;
 members 0 and 1 of each scenario run alone and as one batch of every scenario's members.
 """
@@ -12,6 +15,7 @@ from __future__ import annotations
 import argparse
 import hashlib
 import json
+import os
 import sys
 
 import numpy as np
@@ -58,25 +62,36 @@ def main() -> int:
     g = ap.add_mutually_exclusive_group(required=True)
     g.add_argument("--write", metavar="PATH")
     g.add_argument("--check", metavar="PATH")
-    ap.add_argument("--duration", type=float, default=3.0)
+    ap.add_argument("--duration", type=float, help="s (default: the file's, else 3)")
     a = ap.parse_args()
-    got = hashes(a.duration)
+    here = machine()
+    path = a.write or a.check
+    records: dict[str, dict[str, str]] = {}
+    duration = 3.0
+    if os.path.exists(path):
+        with open(path) as f:
+            recorded = json.load(f)
+        records, duration = recorded.get("machines", {}), recorded.get("duration", duration)
+    if records and a.duration is not None and a.duration != duration:
+        print(f"--duration: expected {duration} s, the duration {path} holds", file=sys.stderr)
+        return 2
+    duration = duration if a.duration is None else a.duration
+    if a.check and here not in records:
+        known = "; ".join(sorted(records)) or "none"
+        print(f"{path}: machines: no record for {here!r} (recorded: {known})", file=sys.stderr)
+        return 2
+    got = hashes(duration)
     if a.write:
-        with open(a.write, "w") as f:
-            record = {"duration": a.duration, "machine": machine(), "hashes": got}
-            json.dump(record, f, indent=0, sort_keys=True)
-        print(f"{len(got)} hashes written to {a.write}")
+        records[here] = got
+        with open(path, "w") as f:
+            json.dump({"duration": duration, "machines": records}, f, indent=0, sort_keys=True)
+        print(f"{len(got)} hashes for {here} written to {path}")
         return 0
-    with open(a.check) as f:
-        recorded = json.load(f)
-    want = recorded["hashes"]
+    want = records[here]
     bad = sorted(k for k in want if got.get(k) != want[k])
-    print(f"{len(want) - len(bad)}/{len(want)} hashes unchanged")
+    print(f"{len(want) - len(bad)}/{len(want)} hashes unchanged ({here})")
     for k in bad[:20]:
         print(f"  changed: {k}")
-    if bad and recorded.get("machine") != machine():
-        print(f"  (recorded on {recorded.get('machine')}, checked on {machine()}: numpy picks")
-        print("   its SIMD code by the CPU, so such digests may differ without any change)")
     return 1 if bad else 0
 
 
