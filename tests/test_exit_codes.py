@@ -20,6 +20,23 @@ from wmr_mj.cli import main
 from wmr_mj.cli.common import EXIT_BUG, run_guarded
 
 
+def _sigint_as_at_a_terminal() -> None:
+    """In a child: SIGINT's default action, as a terminal's foreground job has it.
+
+    A shell's background job (``cmd &``, as CI scripts may start the tests) inherits SIGINT
+    ignored, and the command rightly keeps it ignored (see the test of that below).
+    """
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
+@pytest.fixture
+def sigint_handled():
+    """In this process: Python's own SIGINT handler for the test, whatever was inherited."""
+    before = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, before)
+
+
 def _boom(args):
     raise RuntimeError("deliberate failure\nsecond line")
 
@@ -62,7 +79,9 @@ def test_a_late_parameter_error_is_bad_input_not_a_bug(capsys):
 
 
 @pytest.mark.parametrize(("sig", "code"), [(signal.SIGTERM, 143), (signal.SIGINT, 130)])
-def test_a_signal_during_a_write_removes_the_temporary_file(sig, code, tmp_path, capsys):
+def test_a_signal_during_a_write_removes_the_temporary_file(
+    sig, code, tmp_path, capsys, sigint_handled
+):
     target = tmp_path / "out.json"
     target.write_text("older")
 
@@ -120,6 +139,7 @@ def test_signal_at_any_moment_of_the_real_command(sig, code, delay, tmp_path, wm
         stderr=subprocess.PIPE,
         text=True,
         env={**os.environ, "MUJOCO_GL": "egl"},
+        preexec_fn=_sigint_as_at_a_terminal,
     )
     deadline = time.monotonic() + 60
     while not _handles(proc.pid, signal.SIGTERM) and time.monotonic() < deadline:
@@ -331,6 +351,7 @@ def test_sigint_in_the_first_tenth_of_a_second_is_exit_130_without_a_traceback(
         stderr=subprocess.PIPE,
         text=True,
         env={**compiled_env, "PYTHONPROFILEIMPORTTIME": "1"},
+        preexec_fn=_sigint_as_at_a_terminal,
     )
     assert proc.stderr is not None
     head = []
