@@ -28,8 +28,6 @@ class FrictionSampler:
         self._index = [TerrainIndex(t) for t in terrains]
         n = len(terrains)
         self.mu = np.full((n, 2), np.nan)
-        self.writes = 0
-        """How many times :attr:`mu` has been written (a reader's copy is current while equal)."""
         self.uniform = np.array([not t.patches for t in terrains])
         # Per wheel: the last sample point (m) and its squared clearance (m^2); 0 forces a
         # sample at the first call.
@@ -62,7 +60,6 @@ class FrictionSampler:
         mu, clear = self._index[i].mu_and_clearance(px, py)
         self._sx[i, j], self._sy[i, j], self._c2[i, j] = px, py, clear * clear
         self.mu[i, j] = mu
-        self.writes += 1
         return mu
 
     def sample_wheel(self, i: int, j: int, px: float, py: float) -> float:
@@ -92,7 +89,6 @@ class FrictionSampler:
         """Make the next :meth:`sample` of the ``members`` (indices) sample unconditionally."""
         self._c2[members] = 0.0
         self.mu[members] = np.nan
-        self.writes += 1
 
     def stayed(self, hx: np.ndarray, hy: np.ndarray, members: list[int]) -> np.ndarray:
         """Whether each member's hub points ``(hx, hy)`` (n, k, 2) all lay within its clearance.

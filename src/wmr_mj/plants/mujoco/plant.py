@@ -87,10 +87,7 @@ class MujocoPlant(MujocoRobots):
 
     def problem(self) -> str | None:
         """Why the run should stop (bad command, non-finite state, MuJoCo warning), or None."""
-        finite = self.lanes.finite()[0]
-        if finite and self._bad[0] is None and not self.worlds.warned_one(0):
-            return None  # every period's answer, without building one
-        return self.stop_reason(0, finite, self.steps)
+        return self.stop_reason(0, self.lanes.finite()[0], self.steps)
 
     @property
     def patch_deformation(self) -> tuple[list[float], list[float]]:

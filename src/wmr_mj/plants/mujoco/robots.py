@@ -98,7 +98,6 @@ class MujocoRobots:
             self.contact = TireContact(law.member(0) if lone else law, L)
         self.friction = FrictionSampler([m.terrain for m in members])
         self.stepper = PeriodStepper(w, L, self.friction, self.contact, physics_dt, self._r)
-        self._mu_copy: tuple[int, Any] = (-1, None)  # (the sampler's writes, mu per wheel)
         self._all, self._size = list(range(n)), n
         self._cmd = L.zeros()
         self._bad: list[str | None] = [None] * n
@@ -248,12 +247,7 @@ class MujocoRobots:
         """What the truth needs now, :data:`~.truth.INPUTS` in order (floats, or (B,) each)."""
         L, st = self.lanes, self.stepper
         body, fr = L.body(), self.friction
-        if st.patchy:
-            mu = L.of(fr.mu_below(*L.hub_arrays()))
-        else:  # the sampler's, copied again only after it changed
-            if self._mu_copy[0] != fr.writes:
-                self._mu_copy = (fr.writes, L.of(fr.mu))
-            mu = self._mu_copy[1]
+        mu = L.of(fr.mu_below(*L.hub_arrays())) if st.patchy else L.of(fr.mu)
         # Coulomb: the floor's force on each wheel, world axes; else the tyre model's means
         coulomb = self.contact is None
         forces = L.contact_forces() if coulomb else L.columns(st.forces_x, st.forces_y)

@@ -227,10 +227,6 @@ class Worlds:
         none = self._no_warning
         return [w.tobytes() != none for w in self._warnings]
 
-    def warned_one(self, i: int) -> bool:
-        """Whether member ``i`` has a MuJoCo warning (0.4 us; ``.any()`` takes 2)."""
-        return self._warnings[i].tobytes() != self._no_warning
-
     def warning(self, i: int) -> str | None:
         """Member ``i``'s first MuJoCo warning, or None."""
         if self._warnings[i].tobytes() == self._no_warning:  # 0.4 us; .any() 2 us, the stats 60
