@@ -176,7 +176,8 @@ def test_whole_periods_on_patchy_ground_are_exactly_single_steps_with_mu_below_t
         plant.worlds.gather([0])
         for side in (0, 1):
             plant.worlds.set_mu(0, side, float(plant.friction.mu[0, side]))
-        assert np.array_equal(ref.qpos, data.qpos) and np.array_equal(ref.qvel, data.qvel), k
+        w = plant.worlds  # the member steps as a row; Q, V as the period left it
+        assert np.array_equal(ref.qpos, w.Q[0]) and np.array_equal(ref.qvel, w.V[0]), k
     counts = plant.counts
     assert counts["whole"] > 50 and counts["single"] > 5, counts  # measured 138 and 37
     assert (counts["rolled_back"] > 0) == (caution == 0.0), counts
@@ -234,3 +235,16 @@ def test_a_batch_settles_its_members_together(monkeypatch: pytest.MonkeyPatch) -
     assert len(calls) == settle + round(0.1 / 0.001)  # a run for each settle time
     alone = BatchMujocoPlant([short], 0.001)
     assert np.array_equal(alone.datas[0].qpos, plant.datas[len(one)].qpos)
+
+
+def test_a_member_stepped_as_a_row_reports_its_own_mujoco_warning() -> None:
+    # A batch steps its members as rows of one mujoco.batch.Batch: a warning raised in one
+    # row (an infinite velocity: MuJoCo warns and resets that member) names that member only.
+    plant = BatchMujocoPlant(members("coulomb")[:2], 1e-3)
+    assert plant.worlds.rows is not None and plant.problems() == {}
+    plant.worlds.rows.bind("qvel")[1, 0] = math.inf
+    plant.apply(np.zeros(2), np.zeros(2))
+    plant.advance(DT, np.ones(2, dtype=bool))
+    problems = plant.problems()
+    assert list(problems) == [1], problems
+    assert "mjWARN_BADQVEL (1 times" in problems[1], problems

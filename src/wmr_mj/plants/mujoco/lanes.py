@@ -210,11 +210,9 @@ class ArrayLanes:
 
     def step_wrenched(self, ids: list[int]) -> None:
         """Apply the wrenches of :meth:`wrench_rows` and take one physics step of ``ids``."""
-        w, wrench = self.worlds, self._wrench
-        step, models, datas = mujoco.mj_step, w.models, w.datas
-        for i in ids:
-            w.set_wrench(i, wrench[i])
-            step(models[i], datas[i])
+        w = self.worlds
+        w.set_wrenches(ids, self._wrench)
+        w.step(ids, 1)
 
 
 class FloatLanes:

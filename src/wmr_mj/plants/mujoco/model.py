@@ -255,6 +255,7 @@ def build_model(
     params: MujocoParams | None = None,
     physics_dt: float = MAX_PHYSICS_DT,
     textures: bool = True,
+    patch_geoms: bool | None = None,
 ) -> mujoco.MjModel:
     """Compile :func:`build_spec` (defaults: the paper's robot on uniform ``mu = 1``).
 
@@ -265,13 +266,18 @@ def build_model(
         physics_dt: physics step, s.
         textures: keep the sky and floor textures (1.4 MB a model); a model that is never
             rendered (a member of a batch) leaves them out. Physics is the same either way.
+        patch_geoms: as :func:`build_spec` has it (visual only: the same physics either way).
 
     Returns:
         The compiled model.
 
     """
     spec = build_spec(
-        robot or RobotParams(), terrain or Terrain(), params or MujocoParams(), physics_dt
+        robot or RobotParams(),
+        terrain or Terrain(),
+        params or MujocoParams(),
+        physics_dt,
+        patch_geoms=patch_geoms,
     )
     if not textures:
         for material in spec.materials:

@@ -37,7 +37,8 @@ class MujocoRobots:
     ``settle_time``, then ``x``, ``y``, heading, velocities and encoders reset exactly).
 
     Attributes:
-        models, datas: each member's compiled model and data.
+        models, datas: each member's compiled model and data (a batch's data holds its member
+            as it was settled; the member then steps as a row of ``worlds.rows``).
         physics_dt: physics step, s (one for all members).
         body_ids, qpos_adr, dof_adr: ids and addresses, the same in every member.
         lanes: how per-member and per-wheel values are held (arrays, or floats for ``lone``).
@@ -73,7 +74,8 @@ class MujocoRobots:
             raise ValueError(f"one tyre kind per batch, got {sorted(kinds)}")
         self.physics_dt = physics_dt
         self.members = tuple(members)
-        self.worlds = w = Worlds(members, physics_dt, textures)
+        # a batch steps as rows of one layout: its members' patches are not drawn
+        self.worlds = w = Worlds(members, physics_dt, textures, None if lone else False)
         self.models, self.datas = w.models, w.datas
         self.body_ids, self.qpos_adr, self.dof_adr = w.body_ids, w.qpos_adr, w.dof_adr
         self.tire = members[0].params.tire
@@ -106,6 +108,8 @@ class MujocoRobots:
         self._yaw: Any = 0.0
         self._sub_dt, self._sub_n = math.nan, 0
         self._settle()
+        if not lone:
+            w.start_rows()  # a batch steps as rows of one mujoco.batch.Batch from here on
 
     # ---------------------------------------------------------------- setup
 
@@ -228,7 +232,7 @@ class MujocoRobots:
             self._yaw = np.where(on, yaw, self._yaw)
 
     def refresh(self) -> None:
-        """Read every member's state from its ``MjData`` again (after it was edited directly)."""
+        """Read every member's state again (a lone plant's ``MjData`` after a direct edit)."""
         self.lanes.gather(self._all)
 
     # ---------------------------------------------------------------- readings

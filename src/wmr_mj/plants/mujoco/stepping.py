@@ -19,7 +19,6 @@ from itertools import repeat
 from operator import add, gt, or_, truediv
 from typing import Any
 
-import mujoco
 import numpy as np
 
 from ... import ops
@@ -160,21 +159,18 @@ class PeriodStepper:
                 ok = (fr.headroom(hx, hy).min(axis=1) > need).tolist()
             fast = [i for i in ids if uniform[i] or ok[i]]
             slow = [i for i in ids if not (uniform[i] or ok[i])]
-        step, models, datas = mujoco.mj_step, w.models, w.datas
         check: list[int] = []  # the members whose whole period is checked (patchy ground)
-        for i in fast:
-            if patchy and not uniform[i]:
-                w.save(i)
-            step(models[i], datas[i], k)
         if patchy:
             check = [i for i in fast if not uniform[i]]
+            w.save(check)
+        w.step(fast, k)
+        if patchy:
             if check:
                 w.gather_history(fast)  # the check's, and the loads' below
                 px, py = w.hub_history(check, w.last_steps(k)[check])
                 stayed = fr.stayed(px, py, check).tolist()
                 rolled = [i for i, ok in zip(check, stayed, strict=True) if not ok]
-                for i in rolled:
-                    w.restore(i)
+                w.restore(rolled)
                 fast = [i for i in fast if i not in rolled]
                 slow = sorted(slow + rolled)
                 self.counts["rolled_back"] += len(rolled)
@@ -193,15 +189,13 @@ class PeriodStepper:
     def _one_by_one(self, k: int, ids: list[int], sums: Lane, hit: Lane) -> None:
         """``k`` single physics steps, friction sampled and written before each."""
         L, w, fr = self.lanes, self.worlds, self.friction
-        step, models, datas = mujoco.mj_step, w.models, w.datas
         L.gather(ids)  # after a rollback
         on = L.mask(ids)
         keep = on if on is True else on[:, None]
         for _ in range(k):
             hx, hy = L.hub_arrays()
             self._write_mu(fr.sample(hx, hy, ids))
-            for i in ids:
-                step(models[i], datas[i])
+            w.step(ids, 1)
             L.gather(ids)
             f = [ops.where(keep, f, 0.0) for f in L.touch()]
             sums[:] = map(add, sums, f)

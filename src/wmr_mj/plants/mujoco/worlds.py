@@ -1,8 +1,13 @@
-"""The MuJoCo side of a batch: one ``MjModel`` and ``MjData`` per member, read into arrays.
+"""The MuJoCo side of a batch: one ``MjModel`` per member, its state in an ``MjData`` or a row.
 
 Ids and addresses are resolved once, from the first member (every member has the same
 structure); each member's ``qpos``, ``qvel``, ``sensordata`` and sensor ``history`` are copied
 into rows of (B, n) arrays on demand, and written back only through the named methods.
+
+A member is built and settled in its own ``MjData``. A batch's plant then moves the members'
+states into the rows of one :class:`mujoco.batch.Batch` (:meth:`Worlds.start_rows`), which
+steps them all in one call, each on its own model, with the bits of ``mj_step`` on each
+``MjData`` (``tests/test_physics_batch.py`` checks it); a lone plant keeps its ``MjData``.
 """
 
 from __future__ import annotations
@@ -13,6 +18,7 @@ from dataclasses import dataclass
 
 import mujoco
 import numpy as np
+from mujoco.batch import Batch
 
 from ...errors import require
 from ...types import Pose, RobotParams
@@ -55,19 +61,36 @@ def check_member(member: Member, physics_dt: float) -> None:
 class Worlds:
     """B compiled robots and their data.
 
+    Args:
+        members: the robots.
+        physics_dt: physics step, s.
+        textures: keep the models' textures.
+        patch_geoms: draw the terrain's patches (:func:`~.model.build_spec`); False for
+            members that will step as rows (:meth:`start_rows`), whose data must share
+            one layout whatever their terrains.
+
     Attributes:
-        models, datas: each member's model and data.
+        models, datas: each member's model and data (once :meth:`start_rows` ran, the data
+            holds the member as it was then; its state lives in a row of :attr:`rows`).
+        rows: the members' states as rows of one batch, stepped together, or None.
         body_ids, qpos_adr, dof_adr: ids and ``qpos`` / ``qvel`` addresses by name.
         Q, V, S, H: the members' ``qpos``, ``qvel``, ``sensordata`` and ``history`` rows, as
             last copied by :meth:`gather` / :meth:`gather_history`.
         root_q, root_v, wheel_q, wheel_v, touch, force: column indices into them.
     """
 
-    def __init__(self, members: Sequence[Member], physics_dt: float, textures: bool = True) -> None:
+    def __init__(
+        self,
+        members: Sequence[Member],
+        physics_dt: float,
+        textures: bool = True,
+        patch_geoms: bool | None = None,
+    ) -> None:
         for member in members:
             check_member(member, physics_dt)
         self.models = [
-            build_model(m.robot, m.terrain, m.params, physics_dt, textures) for m in members
+            build_model(m.robot, m.terrain, m.params, physics_dt, textures, patch_geoms)
+            for m in members
         ]
         self.datas = [mujoco.MjData(m) for m in self.models]
         m0 = self.models[0]
@@ -124,6 +147,31 @@ class Worlds:
         self.half_track = np.array([m.robot.b for m in members])
         self._body: tuple[int, BodyState] | None = None
         self._saved = [np.empty(mujoco.mj_stateSize(m, _STATE)) for m in self.models]
+        self.rows: Batch | None = None
+
+    def start_rows(self) -> None:
+        """From now on keep the members' states as rows of one batch, stepped in one call.
+
+        Each row starts as its member's integration state in its data now; the copies
+        :meth:`gather` makes come from the rows from here on, and the sensor readings of a
+        member from the data until its first step as a row.
+        """
+        n = len(self.models)
+        rows = Batch(self.models[0], nsim=n, nthread=1)  # parallel work runs in processes
+        rows.set_models(self.models)
+        for i, (m, d) in enumerate(zip(self.models, self.datas, strict=True)):
+            mujoco.mj_getState(m, d, rows.state[i], _STATE)
+        self.rows = rows
+        self._row_q, self._row_v = rows.bind("qpos"), rows.bind("qvel")
+        self._row_s, self._row_h = rows.bind("sensordata"), rows.bind("history")
+        self._row_ctrl, self._row_xfrc = rows.bind("ctrl"), rows.bind("xfrc_applied")
+        self._row_saved = np.empty_like(rows.state)
+        self._stepped = np.zeros(n, dtype=bool)  # rows whose sensordata MuJoCo has written
+        self._all_stepped = False
+
+    def _pick(self, ids: Sequence[int]) -> slice | list[int]:
+        """Row selection of the members ``ids``: every row as a slice, else the list."""
+        return slice(None) if len(ids) == len(self.models) else list(ids)
 
     def spin_mass(self, i: int, r: float) -> float:
         """Member ``i``'s wheel spin inertia (armature included) at its rim ``r`` (m), kg."""
@@ -135,6 +183,14 @@ class Worlds:
         """Copy the members' ``ids`` ``qpos``, ``qvel`` and ``sensordata`` into Q, V, S."""
         self.version += 1
         Q, V, S = self.Q, self.V, self.S
+        if self.rows is not None:
+            pick = self._pick(ids)
+            Q[pick] = self._row_q[pick]
+            V[pick] = self._row_v[pick]
+            if not self._all_stepped:
+                pick = [i for i in ids if self._stepped[i]]
+            S[pick] = self._row_s[pick]
+            return
         views = self._views
         for i in ids:
             q, v, s = views[i]
@@ -151,6 +207,10 @@ class Worlds:
 
     def gather_history(self, ids: Sequence[int]) -> None:
         """Copy the members' ``ids`` sensor histories into H."""
+        if self.rows is not None:
+            pick = self._pick(ids)
+            self.H[pick] = self._row_h[pick]
+            return
         for i in ids:
             self.H[i] = self.datas[i].history
 
@@ -176,6 +236,13 @@ class Worlds:
 
     def set_torques(self, ids: Sequence[int], tau: np.ndarray) -> None:
         """Write the motor commands of the members ``ids``: row ``i`` of ``tau`` (B, 2), N m."""
+        if self.rows is not None:
+            pick = self._pick(ids)
+            if self._ctrl_all:
+                self._row_ctrl[pick] = tau[pick]
+            else:
+                self._row_ctrl[np.ix_(np.arange(len(self.models))[pick], self._acts)] = tau[pick]
+            return
         rows, ctrl = tau.tolist(), self._ctrl
         if self._ctrl_all:
             for i in ids:
@@ -202,6 +269,8 @@ class Worlds:
 
     def torques(self) -> np.ndarray:
         """Every member's motor commands, (B, 2) N m."""
+        if self.rows is not None:
+            return self._row_ctrl[:, self._acts]
         return np.array([d.ctrl[self._acts] for d in self.datas])
 
     def set_mu(self, i: int, side: int, mu: float) -> None:
@@ -212,28 +281,69 @@ class Worlds:
 
     def set_wrench(self, i: int, wrench: np.ndarray | Sequence[Sequence[float]]) -> None:
         """Apply world wrenches (2, 6) to member ``i``'s wheel bodies for the next step."""
+        if self.rows is not None:
+            self._row_xfrc[i, self._wheel_bodies] = wrench
+            return
         self._xfrc[i][self._wheel_bodies] = wrench
 
-    def save(self, i: int) -> None:
-        """Keep member ``i``'s integration state for :meth:`restore`."""
-        mujoco.mj_getState(self.models[i], self.datas[i], self._saved[i], _STATE)
+    def set_wrenches(self, ids: Sequence[int], wrench: np.ndarray) -> None:
+        """Apply world wrenches (B, 2, 6) to the wheel bodies of the members ``ids``."""
+        if self.rows is None or not isinstance(self._wheel_bodies, slice):
+            for i in ids:
+                self.set_wrench(i, wrench[i])
+            return
+        pick = self._pick(ids)
+        self._row_xfrc[pick, self._wheel_bodies] = wrench[pick]
 
-    def restore(self, i: int) -> None:
-        """Put member ``i`` back to its state at the last :meth:`save`."""
-        mujoco.mj_setState(self.models[i], self.datas[i], self._saved[i], _STATE)
+    def step(self, ids: Sequence[int], k: int) -> None:
+        """Take ``k`` physics steps of the members ``ids`` (sorted)."""
+        rows = self.rows
+        if rows is not None:
+            if ids:
+                rows.step(None if len(ids) == len(self.models) else ids, k)
+                if not self._all_stepped:
+                    self._stepped[list(ids)] = True
+                    self._all_stepped = bool(self._stepped.all())
+            return
+        step, models, datas = mujoco.mj_step, self.models, self.datas
+        for i in ids:
+            step(models[i], datas[i], k)
+
+    def save(self, ids: Sequence[int]) -> None:
+        """Keep the members' ``ids`` integration states for :meth:`restore`."""
+        if self.rows is not None:
+            pick = self._pick(ids)
+            self._row_saved[pick] = self.rows.state[pick]
+            return
+        for i in ids:
+            mujoco.mj_getState(self.models[i], self.datas[i], self._saved[i], _STATE)
+
+    def restore(self, ids: Sequence[int]) -> None:
+        """Put the members ``ids`` back to their states at the last :meth:`save`."""
+        if self.rows is not None:
+            pick = list(ids)
+            self.rows.state[pick] = self._row_saved[pick]
+            return
+        for i in ids:
+            mujoco.mj_setState(self.models[i], self.datas[i], self._saved[i], _STATE)
 
     def warned(self) -> list[bool]:
         """Whether each member has a MuJoCo warning (see :meth:`warning` for which)."""
+        if self.rows is not None:
+            return list(self.rows.warning[:, :, 1].any(axis=1).tolist())
         none = self._no_warning
         return [w.tobytes() != none for w in self._warnings]
 
     def warning(self, i: int) -> str | None:
         """Member ``i``'s first MuJoCo warning, or None."""
-        if self._warnings[i].tobytes() == self._no_warning:  # 0.4 us; .any() 2 us, the stats 60
-            return None
-        warnings = self.datas[i].warning
-        for w, stat in enumerate(warnings):
-            if stat.number:
+        if self.rows is not None:
+            stats = self.rows.warning[i].tolist()  # (lastinfo, number) per warning
+        else:
+            if self._warnings[i].tobytes() == self._no_warning:  # 0.4 us; .any() 2 us
+                return None
+            stats = [(s.lastinfo, s.number) for s in self.datas[i].warning]
+        for w, (lastinfo, number) in enumerate(stats):
+            if number:
                 name = mujoco.mjtWarning(w).name
-                return f"MuJoCo warning {name} ({stat.number} times, last info {stat.lastinfo})"
+                return f"MuJoCo warning {name} ({number} times, last info {lastinfo})"
         return None
