@@ -161,8 +161,9 @@ class SlipEstimator:
         self._printed_all = all(m == "printed" for m in methods)
         # member-wise choice where the batch mixes both forms
         printed = [m == "printed" for m in methods]
-        self._printed: Value = np.array(printed) if len(methods) > 1 else printed[0]
-        self._mixed = bool(ops.is_array(self._printed) and self._printed.any())
+        each = np.array(printed)
+        self._printed: Value = each if len(methods) > 1 else printed[0]
+        self._mixed = len(methods) > 1 and bool(each.any())
         self._r = r
         self._b = b
         self._min_speed = min_speed

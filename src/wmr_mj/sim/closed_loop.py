@@ -42,7 +42,7 @@ _NANS = (math.nan,) * len(INTERNAL_CHANNELS)
 def _no_truth(size: int) -> Any:
     """A truth of NaN: what a sample holds until its block's truth is filled in."""
     if size == 1:
-        return Truth(*(math.nan,) * len(Truth._fields))
+        return Truth._make((math.nan,) * len(Truth._fields))
     nan = np.full(size, np.nan)
     return BatchTruth(*(nan,) * len(Truth._fields))
 
