@@ -3,7 +3,8 @@
 The spec takes a robot's wheel radius, track, mass, yaw inertia and torque limit, the solver
 settings, visual-only geoms for the terrain's patches and, for the plant's batched stepping,
 sensor histories (MuJoCo ``nsample``) of the wheels' normal loads and hub positions, so that
-one ``mj_step(m, d, n)`` call leaves every physics step's values behind.
+one call of ``n`` steps (``mj_step(m, d, n)``, or ``Batch.step`` for a batch) leaves every
+physics step's values behind.
 """
 
 from __future__ import annotations

@@ -2,7 +2,7 @@
 
 Written once over lanes (:mod:`.lanes`): a batch's members on arrays, a lone member on floats.
 
-Under Coulomb contact a member takes its whole period in one ``mj_step(m, d, n)`` call where
+Under Coulomb contact a member takes its whole period in one call of ``n`` steps where
 no Python is needed between steps: on ground without patches always, on patchy ground while
 no hub can reach a patch edge (checked afterwards from MuJoCo's own hub positions in the
 sensor histories; a period that did reach one is rolled back and redone a step at a time,

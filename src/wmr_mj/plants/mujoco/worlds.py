@@ -6,8 +6,9 @@ into rows of (B, n) arrays on demand, and written back only through the named me
 
 A member is built and settled in its own ``MjData``. A batch's plant then moves the members'
 states into the rows of one :class:`mujoco.batch.Batch` (:meth:`Worlds.start_rows`), which
-steps them all in one call, each on its own model, with the bits of ``mj_step`` on each
-``MjData`` (``tests/test_physics_batch.py`` checks it); a lone plant keeps its ``MjData``.
+steps them all in one call, each on its own model, bit-identical to ``mj_step`` on each
+member's own ``MjData`` (``tests/test_physics_batch.py`` checks it); a lone plant keeps its
+``MjData``. Once a batch's members are rows, their ``MjData`` are not read or written again.
 """
 
 from __future__ import annotations
@@ -152,15 +153,16 @@ class Worlds:
     def start_rows(self) -> None:
         """From now on keep the members' states as rows of one batch, stepped in one call.
 
-        Each row starts as its member's integration state in its data now; the copies
-        :meth:`gather` makes come from the rows from here on, and the sensor readings of a
-        member from the data until its first step as a row.
+        Each row starts as its member's integration state and warning counters in its data
+        now; the copies :meth:`gather` makes come from the rows from here on (a member's
+        sensor readings keep their last gathered values until its first step as a row).
         """
         n = len(self.models)
         rows = Batch(self.models[0], nsim=n, nthread=1)  # parallel work runs in processes
         rows.set_models(self.models)
         for i, (m, d) in enumerate(zip(self.models, self.datas, strict=True)):
             mujoco.mj_getState(m, d, rows.state[i], _STATE)
+            rows.warning[i] = [(s.lastinfo, s.number) for s in d.warning]  # settling's too
         self.rows = rows
         self._row_q, self._row_v = rows.bind("qpos"), rows.bind("qvel")
         self._row_s, self._row_h = rows.bind("sensordata"), rows.bind("history")
@@ -170,7 +172,7 @@ class Worlds:
         self._all_stepped = False
 
     def _pick(self, ids: Sequence[int]) -> slice | list[int]:
-        """Row selection of the members ``ids``: every row as a slice, else the list."""
+        """The rows of the members ``ids`` (sorted, unique): all as a slice, else the list."""
         return slice(None) if len(ids) == len(self.models) else list(ids)
 
     def spin_mass(self, i: int, r: float) -> float:
@@ -280,14 +282,14 @@ class Worlds:
         pf[self._pairs[side], 1] = mu
 
     def set_wrench(self, i: int, wrench: np.ndarray | Sequence[Sequence[float]]) -> None:
-        """Apply world wrenches (2, 6) to member ``i``'s wheel bodies for the next step."""
+        """Apply world wrenches (2, 6; N, N m) to member ``i``'s wheel bodies for the next step."""
         if self.rows is not None:
             self._row_xfrc[i, self._wheel_bodies] = wrench
             return
         self._xfrc[i][self._wheel_bodies] = wrench
 
     def set_wrenches(self, ids: Sequence[int], wrench: np.ndarray) -> None:
-        """Apply world wrenches (B, 2, 6) to the wheel bodies of the members ``ids``."""
+        """Apply world wrenches (B, 2, 6; N, N m) to the wheel bodies of the members ``ids``."""
         if self.rows is None or not isinstance(self._wheel_bodies, slice):
             for i in ids:
                 self.set_wrench(i, wrench[i])
@@ -296,7 +298,7 @@ class Worlds:
         self._row_xfrc[pick, self._wheel_bodies] = wrench[pick]
 
     def step(self, ids: Sequence[int], k: int) -> None:
-        """Take ``k`` physics steps of the members ``ids`` (sorted)."""
+        """Take ``k`` physics steps of the members ``ids`` (sorted, unique)."""
         rows = self.rows
         if rows is not None:
             if ids:
@@ -310,7 +312,7 @@ class Worlds:
             step(models[i], datas[i], k)
 
     def save(self, ids: Sequence[int]) -> None:
-        """Keep the members' ``ids`` integration states for :meth:`restore`."""
+        """Keep the members' ``ids`` (sorted, unique) integration states for :meth:`restore`."""
         if self.rows is not None:
             pick = self._pick(ids)
             self._row_saved[pick] = self.rows.state[pick]
@@ -330,7 +332,7 @@ class Worlds:
     def warned(self) -> list[bool]:
         """Whether each member has a MuJoCo warning (see :meth:`warning` for which)."""
         if self.rows is not None:
-            return list(self.rows.warning[:, :, 1].any(axis=1).tolist())
+            return self.rows.warning[:, :, 1].any(axis=1).tolist()  # type: ignore[no-any-return]
         none = self._no_warning
         return [w.tobytes() != none for w in self._warnings]
 
