@@ -3,8 +3,11 @@ resume, the overlay into ``run``, and bad input before any run."""
 
 from __future__ import annotations
 
+import contextlib
 import json
+import sqlite3
 import tomllib
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -331,6 +334,22 @@ def test_a_study_on_dask_equals_the_local_one():
 
 
 @pytest.mark.slow
+def _a_trial_runs(db: Path) -> bool:
+    """Whether the study in ``db`` has a running trial, read without optuna.
+
+    Opening the storage with optuna while the tuner still creates its tables races it
+    ("table ... already exists"): read-only sqlite never creates anything.
+    """
+    if not db.exists():
+        return False
+    with contextlib.closing(sqlite3.connect(f"file:{db}?mode=ro", uri=True)) as con:
+        try:
+            rows = con.execute("SELECT count(*) FROM trials WHERE state = 'RUNNING'").fetchone()
+        except sqlite3.OperationalError:  # no tables yet, or locked for a moment
+            return False
+    return bool(rows[0])
+
+
 def test_ctrl_c_exits_130_and_leaves_a_study_resume_finishes(tmp_path):
     import os
     import signal
@@ -355,13 +374,10 @@ def test_ctrl_c_exits_130_and_leaves_a_study_resume_finishes(tmp_path):
         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
     deadline = time.monotonic() + 120
-    running = []
-    while not running and time.monotonic() < deadline and proc.poll() is None:
+    db = tmp_path / "s.optuna.db"
+    while not _a_trial_runs(db) and time.monotonic() < deadline and proc.poll() is None:
         time.sleep(0.2)
-        names = optuna.get_all_study_names(url) if (tmp_path / "s.optuna.db").exists() else []
-        if names:
-            study = optuna.load_study(study_name=names[0], storage=url)
-            running = [t for t in study.trials if t.state.name == "RUNNING"]
+    names = optuna.get_all_study_names(url)
     proc.send_signal(signal.SIGINT)
     assert proc.wait(timeout=60) == 130
     assert "interrupted" in proc.stderr.read().decode()
