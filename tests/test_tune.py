@@ -333,7 +333,6 @@ def test_a_study_on_dask_equals_the_local_one():
     _same(local.json, on_dask.json)
 
 
-@pytest.mark.slow
 def _a_trial_runs(db: Path) -> bool:
     """Whether the study in ``db`` has a running trial, read without optuna.
 
@@ -350,6 +349,7 @@ def _a_trial_runs(db: Path) -> bool:
     return bool(rows[0])
 
 
+@pytest.mark.slow
 def test_ctrl_c_exits_130_and_leaves_a_study_resume_finishes(tmp_path):
     import os
     import signal
