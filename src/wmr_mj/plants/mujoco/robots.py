@@ -74,8 +74,7 @@ class MujocoRobots:
             raise ValueError(f"one tyre kind per batch, got {sorted(kinds)}")
         self.physics_dt = physics_dt
         self.members = tuple(members)
-        # a batch steps as rows of one layout: its members' patches are not drawn
-        self.worlds = w = Worlds(members, physics_dt, textures, None if lone else False)
+        self.worlds = w = Worlds(members, physics_dt, textures, as_rows=not lone)
         self.models, self.datas = w.models, w.datas
         self.body_ids, self.qpos_adr, self.dof_adr = w.body_ids, w.qpos_adr, w.dof_adr
         self.tire = members[0].params.tire

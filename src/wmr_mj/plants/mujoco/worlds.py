@@ -66,9 +66,9 @@ class Worlds:
         members: the robots.
         physics_dt: physics step, s.
         textures: keep the models' textures.
-        patch_geoms: draw the terrain's patches (:func:`~.model.build_spec`); False for
-            members that will step as rows (:meth:`start_rows`), whose data must share
-            one layout whatever their terrains.
+        as_rows: the members will step as rows (:meth:`start_rows`): their models leave out
+            the patches' visual geoms, so that their data share one layout whatever their
+            terrains; else the patches are drawn as :func:`~.model.build_spec` decides.
 
     Attributes:
         models, datas: each member's model and data (once :meth:`start_rows` ran, the data
@@ -85,10 +85,12 @@ class Worlds:
         members: Sequence[Member],
         physics_dt: float,
         textures: bool = True,
-        patch_geoms: bool | None = None,
+        as_rows: bool = False,
     ) -> None:
         for member in members:
             check_member(member, physics_dt)
+        patch_geoms = False if as_rows else None
+        self._as_rows = as_rows
         self.models = [
             build_model(m.robot, m.terrain, m.params, physics_dt, textures, patch_geoms)
             for m in members
@@ -157,6 +159,8 @@ class Worlds:
         now; the copies :meth:`gather` makes come from the rows from here on (a member's
         sensor readings keep their last gathered values until its first step as a row).
         """
+        if not self._as_rows:
+            raise ValueError("Worlds.start_rows: built with as_rows=False (its patches are drawn)")
         n = len(self.models)
         rows = Batch(self.models[0], nsim=n, nthread=1)  # parallel work runs in processes
         rows.set_models(self.models)
