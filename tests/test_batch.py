@@ -198,3 +198,21 @@ def test_one_controller_a_scenario_in_one_batch() -> None:
         assert_same_run(wmr_mj.simulate(s, name), run, name)
     with pytest.raises(TypeError, match="one a scenario"):
         wmr_mj.simulate_batch([s, s], ["paper"])
+
+
+def test_the_paper_family_runs_as_one_batched_controller() -> None:
+    # paper, paper_tc, uncompensated and no_dob share a factory, so one batch's members of
+    # all four, interleaved, are one controller: wet_start spins the wheels from the start,
+    # so the traction guard acts on paper_tc's members and on none of the others.
+    from wmr_mj.sim.closed_loop import Controllers
+
+    s = wmr_mj.load_scenario("wet_start", {"duration": 0.8, "eval_window": [0.0, 0.8]})
+    names = ["paper_tc", "paper", "no_dob", "paper_tc", "uncompensated", "kanayama_pi"]
+    controllers = Controllers([s] * len(names), names, s.plant.control_dt)
+    assert [idx for _, idx in controllers.subs] == [slice(0, 5), slice(5, 6)]
+    batch = wmr_mj.simulate_batch([s] * len(names), names)
+    for name, run in zip(names, batch, strict=True):
+        assert_same_run(wmr_mj.simulate(s, name), run, name)
+    tc, paper = batch[0].trace, batch[1].trace
+    assert not np.array_equal(tc["tau_L"], paper["tau_L"])
+    assert np.all(np.isnan(batch[2].trace["d_hat_v"])) and np.all(np.isfinite(paper["d_hat_v"]))

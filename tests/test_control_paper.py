@@ -71,7 +71,6 @@ def test_every_controller_runs_on_the_ideal_plant(name: str) -> None:
     robot = RobotParams(torque_limit=4.0)
     spec = registry.get(name)
     ctrl = spec.factory([spec.params_cls()], [robot], DT)
-    assert ctrl.name == name
     plant = IdealPlant(robot, IdealPlantParams(slip_L=0.05, skid_amp=0.02, skid_freq=1.0), DT,
                        Pose(-0.2, -0.1, 0.1))  # fmt: skip
     ref = make_reference(ReferenceParams(v=1.0, omega=0.5, ramp_time=2.0))

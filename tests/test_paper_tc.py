@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import wmr_mj
-from wmr_mj.control.traction import PaperTCParams, TractionGuard, paper_tc
+from wmr_mj.control.traction import PaperTCParams, TractionGuard, paper_family
 from wmr_mj.experiments.grid import point_overrides
 from wmr_mj.types import Measurement, RefSample, RobotParams
 
@@ -17,7 +17,7 @@ DT = 0.002
 
 def controller(params, robot=None):
     """A ``paper_tc`` controller for one member (the loop hands it floats)."""
-    return paper_tc([params], [robot or RobotParams()], DT)
+    return paper_family([params], [robot or RobotParams()], DT)
 
 
 def guard(**kw):

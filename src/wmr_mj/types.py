@@ -328,7 +328,6 @@ class BatchController(Protocol):
     laws written with :mod:`wmr_mj.ops` run on both, with the same bits.
     """
 
-    name: str
     internals: dict[str, Any]
 
     def reset(self, meas: BatchMeasurement | Measurement, ref: BatchRef | RefSample) -> None:

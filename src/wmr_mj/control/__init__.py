@@ -6,11 +6,10 @@ register through :func:`wmr_mj.register_controller`.
 
 from .baselines import KanayamaPI, KanayamaPIParams
 from .open_loop import OpenLoop, OpenLoopParams
-from .paper import paper_factory
 from .paper_params import NoDobParams, PaperParams, UncompensatedParams
 from .policy import PolicyController, PolicyParams
 from .registry import ControllerSpec, build, controllers, get, register
-from .traction import PaperTCParams, paper_tc
+from .traction import PaperTCParams, paper_family
 
 register(
     "kanayama_pi",
@@ -29,26 +28,26 @@ register(
     "Wang & Zhai: slip-compensated kinematic law (15), adaptive law (20), observer (22), "
     "torque law (23)",
     PaperParams,
-    paper_factory("paper"),
+    paper_family,
 )
 register(
     "uncompensated",
     "the paper's controller feeding back encoder velocity A(0): no slip compensation",
     UncompensatedParams,
-    paper_factory("uncompensated"),
+    paper_family,
 )
 register(
     "no_dob",
     "the paper's controller without the disturbance observer",
     NoDobParams,
-    paper_factory("no_dob"),
+    paper_family,
 )
 register(
     "paper_tc",
     "our extension: the paper's controller with a bounded, rate-limited slip estimate, a "
     "spin-aware trust gate and traction control",
     PaperTCParams,
-    paper_tc,
+    paper_family,
 )
 register(
     "policy",

@@ -125,8 +125,6 @@ class KanayamaPI:
 
     """
 
-    name = "kanayama_pi"
-
     def __init__(
         self, params: Sequence[KanayamaPIParams], robots: Sequence[RobotParams], control_dt: float
     ) -> None:

@@ -33,8 +33,6 @@ class OpenLoopParams:
 class OpenLoop:
     """Applies each member's ``(torque_L, torque_R)`` whatever it measures."""
 
-    name = "open_loop"
-
     def __init__(
         self, params: Sequence[OpenLoopParams], robots: Sequence[RobotParams], control_dt: float
     ) -> None:

@@ -111,7 +111,6 @@ class PaperController:
         feedback: the slip-feedback policy (default :class:`CompensateSlip` of
             ``compensate_slip``).
         limiter: a further torque limiter, or None.
-        name: the registered name.
 
     Attributes:
         slip: the slip estimator.
@@ -129,10 +128,8 @@ class PaperController:
         *,
         feedback: SlipFeedback | None = None,
         limiter: TorqueLimiter | None = None,
-        name: str = "paper",
     ) -> None:
         _member_checks(params, robots, control_dt)
-        self.name = name
         self.dt = control_dt
 
         def each(key: str) -> Value:
@@ -275,14 +272,3 @@ class PaperController:
         out["d_hat_omega"] = d_omega
         out["m_hat"] = self.adaptation.m_hat
         out["I_hat"] = self.adaptation.I_hat
-
-
-def paper_factory(name: str) -> Any:
-    """The factory of the paper's controller registered as ``name`` (its params decide)."""
-
-    def factory(
-        params: Sequence[PaperParams], robots: Sequence[RobotParams], control_dt: float
-    ) -> PaperController:
-        return PaperController(params, robots, control_dt, name=name)
-
-    return factory

@@ -178,8 +178,6 @@ def _base_params(cls: type, values: dict[str, Any], path: str) -> Any:
 class PolicyController:
     """The ``policy`` controller: a saved policy on the measurement (module docstring)."""
 
-    name = "policy"
-
     def __init__(
         self, params: Sequence[PolicyParams], robots: Sequence[RobotParams], control_dt: float
     ) -> None:

@@ -57,7 +57,9 @@ def register(name: str, description: str, params_cls: type, factory: Factory) ->
         description: one line for ``wmr-mj list``.
         params_cls: a dataclass whose fields all have defaults (the ``[controller.NAME]``
             table).
-        factory: builds the batched controller, see :data:`Factory`.
+        factory: builds the batched controller, see :data:`Factory`. A factory registered
+            under several names gets the members of all of them that share a batch, each
+            with its own parameter class.
 
     Raises:
         TypeError: an argument of the wrong type.

@@ -37,14 +37,16 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from typing import Any, ClassVar
+
+import numpy as np
 
 from .. import ops
 from ..errors import require
 from ..ops import Value, gather
 from ..types import RobotParams
-from .paper import PaperController
+from .paper import CompensateSlip, PaperController
 from .paper_params import PaperParams
 
 
@@ -311,11 +313,63 @@ class TractionControl:
         return self.guard.limit(0, tau_L), self.guard.limit(1, tau_R)
 
 
-def paper_tc(
-    params: Sequence[PaperTCParams], robots: Sequence[RobotParams], control_dt: float
+class OnSome:
+    """Traction control on the members of ``mask``, the paper's own policy on the others.
+
+    Both run on every member (a batch of several controllers); each member gets its own's.
+
+    Args:
+        traction: the traction control, built for every member.
+        plain: the policy of the members without it.
+        mask: (B,) bool, True where a member has traction control.
+    """
+
+    def __init__(self, traction: TractionControl, plain: CompensateSlip, mask: Value) -> None:
+        self.traction, self._plain, self._mask = traction, plain, mask
+
+    def reset(self) -> None:
+        """Start a run."""
+        self.traction.reset()
+        self._plain.reset()
+
+    def feedback_slip(self, s_L: Value, s_R: Value, meas: Any) -> tuple[Value, Value]:
+        """The trust-gated slip where traction control runs, the paper's elsewhere."""
+        on = self._mask
+        tc_L, tc_R = self.traction.feedback_slip(s_L, s_R, meas)
+        p_L, p_R = self._plain.feedback_slip(s_L, s_R, meas)
+        return ops.where(on, tc_L, p_L), ops.where(on, tc_R, p_R)
+
+    def limit_torques(self, tau_L: Value, tau_R: Value, meas: Any) -> tuple[Value, Value]:
+        """The capped torques where traction control runs, the given ones elsewhere, N m."""
+        on = self._mask
+        lim_L, lim_R = self.traction.limit_torques(tau_L, tau_R, meas)
+        return ops.where(on, lim_L, tau_L), ops.where(on, lim_R, tau_R)
+
+
+def paper_family(
+    params: Sequence[PaperParams], robots: Sequence[RobotParams], control_dt: float
 ) -> PaperController:
-    """The ``paper_tc`` factory: the paper's controller with :class:`TractionControl`."""
-    traction = TractionControl(params, robots, control_dt)
-    return PaperController(
-        params, robots, control_dt, feedback=traction, limiter=traction, name="paper_tc"
-    )
+    """The factory of ``paper``, ``uncompensated``, ``no_dob`` and ``paper_tc``, in any mix.
+
+    The parameters decide: members whose parameters are :class:`PaperTCParams` get
+    :class:`TractionControl` as their slip-feedback policy and torque limiter, the others
+    the paper's :class:`~wmr_mj.control.paper.CompensateSlip`. A comparison's chunk thus
+    runs all four as one batched controller.
+    """
+    tc = [isinstance(p, PaperTCParams) for p in params]
+    if not any(tc):
+        return PaperController(params, robots, control_dt)
+    # the members without it get the safeguards' defaults: computed, never used
+    paper_fields = [f.name for f in fields(PaperParams)]
+    as_tc = [
+        p
+        if isinstance(p, PaperTCParams)
+        else PaperTCParams(**{k: getattr(p, k) for k in paper_fields})
+        for p in params
+    ]
+    traction = TractionControl(as_tc, robots, control_dt)
+    if all(tc):
+        return PaperController(params, robots, control_dt, feedback=traction, limiter=traction)
+    plain = CompensateSlip(gather([p.compensate_slip for p in params]))
+    policy = OnSome(traction, plain, np.array(tc))
+    return PaperController(params, robots, control_dt, feedback=policy, limiter=policy)

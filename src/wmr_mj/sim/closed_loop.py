@@ -9,7 +9,7 @@ control period. The controllers never read truth; truth goes only to the trace.
 One loop serves every batch size: a batch of one runs on its scalar plant with floats, a
 larger batch on the batched plant with (B,) arrays, through the same code (the laws are
 written over :mod:`wmr_mj.ops`, with the same bits either way). Members of one controller
-next to each other share one batched controller. A member that stops, stops alone: its trace
+factory next to each other share one batched controller. A member that stops, stops alone: its trace
 ends at that sample, and the plant leaves it where it was.
 """
 
@@ -59,12 +59,15 @@ def controller_params(scenario: Scenario, name: str) -> Any:
 
 
 class Controllers:
-    """The controllers of a batch: one batched controller a run of members of one name.
+    """The controllers of a batch: one batched controller a run of members of one factory.
+
+    Controllers registered with one factory (``paper``, ``uncompensated``, ``no_dob``,
+    ``paper_tc``) share it: their members, next to each other, are one batched controller.
 
     Args:
         scenarios: the members.
-        names: each member's controller; members of one name should sit next to each other
-            (each run of one name is one batched controller).
+        names: each member's controller; members of one factory should sit next to each other
+            (each run of one factory is one batched controller).
         control_dt: the control period, s.
     """
 
@@ -72,14 +75,13 @@ class Controllers:
         B = len(scenarios)
         self.size = B
         self.subs: list[tuple[Any, slice | None]] = []
+        factories = [registry.get(name).factory for name in names]
         start = 0
         for i in range(1, B + 1):
-            if i == B or names[i] != names[start]:
-                part = scenarios[start:i]
-                name = names[start]
-                ctrl = registry.get(name).factory(
-                    [controller_params(s, name) for s in part], [s.robot for s in part], control_dt
-                )
+            if i == B or factories[i] is not factories[start]:
+                part = range(start, i)
+                params = [controller_params(scenarios[j], names[j]) for j in part]
+                ctrl = factories[start](params, [scenarios[j].robot for j in part], control_dt)
                 self.subs.append((ctrl, None if i - start == B else slice(start, i)))
                 start = i
         self._internals = np.full((len(INTERNAL_CHANNELS), B), np.nan)

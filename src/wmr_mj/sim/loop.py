@@ -2,7 +2,8 @@
 
 Scenarios that share a model structure (:func:`wmr_mj.plants.structure_key`) run as one batch
 of :class:`~wmr_mj.sim.closed_loop.ClosedLoop`, whatever their controllers: members of one
-controller share one batched controller. A batch of one runs on floats, the same laws with
+controller factory (``paper``, ``uncompensated``, ``no_dob`` and ``paper_tc`` have one) share
+one batched controller. A batch of one runs on floats, the same laws with
 the same bits. A member's numbers do not depend on the batch it ran in.
 """
 
@@ -104,9 +105,11 @@ def simulate_batch(
     total = sum(periods(s) for s in scenarios) or 1
     done = 0
     for members in groups.values():
-        # members of one controller next to each other: one batched controller each
-        order = {name: j for j, name in enumerate(dict.fromkeys(names[i] for i in members))}
-        members.sort(key=lambda i: order[names[i]])
+        # members of one controller factory next to each other: one batched controller each
+        kinds = [registry.get(names[i]).factory for i in members]
+        order = {id(f): j for j, f in enumerate(dict.fromkeys(kinds))}
+        rank = {i: order[id(f)] for i, f in zip(members, kinds, strict=True)}
+        members.sort(key=rank.__getitem__)
         share = sum(periods(scenarios[i]) for i in members)
         sub = _sub_progress(progress, done / total, share / total)
         looks = {j: watched[i] for j, i in enumerate(members) if watched.get(i)}
