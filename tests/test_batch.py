@@ -200,19 +200,41 @@ def test_one_controller_a_scenario_in_one_batch() -> None:
         wmr_mj.simulate_batch([s, s], ["paper"])
 
 
-def test_the_paper_family_runs_as_one_batched_controller() -> None:
+def test_the_paper_family_runs_as_one_batched_controller(monkeypatch) -> None:
     # paper, paper_tc, uncompensated and no_dob share a factory, so one batch's members of
-    # all four, interleaved, are one controller: wet_start spins the wheels from the start,
-    # so the traction guard acts on paper_tc's members and on none of the others.
+    # all four are one controller, kanayama_pi's member (between them) another; each member
+    # on its own robot mass. wet_start spins the wheels from the start, so paper_tc's cap
+    # engages alone (checked below): the batch's paper_tc members then match their lone
+    # runs only where the family applies the cap to them and to no other member.
+    from wmr_mj.control.traction import TractionGuard
     from wmr_mj.sim.closed_loop import Controllers
 
-    s = wmr_mj.load_scenario("wet_start", {"duration": 0.8, "eval_window": [0.0, 0.8]})
-    names = ["paper_tc", "paper", "no_dob", "paper_tc", "uncompensated", "kanayama_pi"]
-    controllers = Controllers([s] * len(names), names, s.plant.control_dt)
-    assert [idx for _, idx in controllers.subs] == [slice(0, 5), slice(5, 6)]
-    batch = wmr_mj.simulate_batch([s] * len(names), names)
-    for name, run in zip(names, batch, strict=True):
+    cut = {"duration": 0.8, "eval_window": [0.0, 0.8]}
+    names = ["paper_tc", "kanayama_pi", "paper", "no_dob", "paper_tc", "uncompensated"]
+    masses = [4.5, 5.0, 5.5, 6.0, 5.2, 4.8]
+    scenarios = [wmr_mj.load_scenario("wet_start", {**cut, "robot.m": m}) for m in masses]
+    family = [i for i, name in enumerate(names) if name != "kanayama_pi"]
+    controllers = Controllers(
+        [scenarios[i] for i in family], [names[i] for i in family], scenarios[0].plant.control_dt
+    )
+    assert [idx for _, idx in controllers.subs] == [None]  # one controller for the five
+    mixed = Controllers(scenarios, names, scenarios[0].plant.control_dt)
+    assert [idx for _, idx in mixed.subs] == [slice(0, 1), slice(1, 2), slice(2, 6)]
+
+    batch = wmr_mj.simulate_batch(scenarios, names)
+    assert [r.controller for r in batch] == names
+    capped = []
+    limit = TractionGuard.limit
+
+    def recording(self, wheel, tau):
+        out = limit(self, wheel, tau)
+        capped.append(bool(np.any(out != tau)))
+        return out
+
+    monkeypatch.setattr(TractionGuard, "limit", recording)
+    for name, s, run in zip(names, scenarios, batch, strict=True):
+        capped.clear()
         assert_same_run(wmr_mj.simulate(s, name), run, name)
-    tc, paper = batch[0].trace, batch[1].trace
-    assert not np.array_equal(tc["tau_L"], paper["tau_L"])
-    assert np.all(np.isnan(batch[2].trace["d_hat_v"])) and np.all(np.isfinite(paper["d_hat_v"]))
+        assert any(capped) == (name == "paper_tc"), name
+    assert np.all(np.isnan(batch[3].trace["d_hat_v"]))
+    assert np.all(np.isfinite(batch[2].trace["d_hat_v"]))

@@ -69,3 +69,37 @@ def test_register_rejects_wrong_types_and_duplicates() -> None:
         wmr_mj.register_controller("x", "x", int, spec.factory)
     with pytest.raises(ValueError, match="twice"):
         wmr_mj.register_controller("paper", "x", spec.params_cls, spec.factory)
+
+
+def test_names_sharing_a_factory_batch_whatever_the_factory_is(my_pd) -> None:
+    # Two names with equal but distinct bound methods, two with one unhashable callable:
+    # simulate_batch groups factories by identity, so each runs, its members as alone.
+    class Maker:
+        __hash__ = None  # type: ignore[assignment]
+
+        def __eq__(self, other: object) -> bool:
+            return isinstance(other, Maker)
+
+        def __call__(self, params, robots, control_dt):
+            return my_pd.PD(params, robots, control_dt)
+
+        def make(self, params, robots, control_dt):
+            return my_pd.PD(params, robots, control_dt)
+
+    maker = Maker()
+    names = ["pd_a", "pd_b", "pd_c", "pd_d"]
+    factories = [maker.make, maker.make, maker, maker]
+    assert factories[0] == factories[1] and factories[0] is not factories[1]
+    try:
+        for name, factory in zip(names, factories, strict=True):
+            wmr_mj.register_controller(name, "PD", my_pd.PDParams, factory)
+        s = wmr_mj.load_scenario("dry_circle", {"duration": 0.2, "eval_window": [0.0, 0.2]})
+        order = ["pd_c", "pd_a", "pd_d", "pd_b"]
+        runs = wmr_mj.simulate_batch([s] * len(order), order)
+        assert [r.controller for r in runs] == order
+        alone = wmr_mj.simulate(s, "pd")
+        for run in runs:
+            np.testing.assert_array_equal(run.trace["tau_L"], alone.trace["tau_L"])
+    finally:
+        for name in names:
+            registry.unregister(name)

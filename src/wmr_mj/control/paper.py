@@ -1,5 +1,8 @@
 """The paper's controller, composed; configured as ``paper``, ``uncompensated``, ``no_dob``.
 
+Built for all three and ``paper_tc`` by one factory,
+:func:`~wmr_mj.control.traction.paper_family`.
+
 Slip compensation (16)-(17), kinematic law (15), adaptive law (20), disturbance observer
 (22) and torque law (23).
 

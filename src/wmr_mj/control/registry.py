@@ -2,9 +2,10 @@
 
 A scenario's ``[controller.NAME]`` table is turned into ``NAME``'s parameter dataclass (unknown
 keys are errors), and the factory builds one controller for a batch from one parameter object
-and one nominal robot per member and the control period. This module imports none of the
-controllers: the built-in ones register themselves from :mod:`wmr_mj.control`, others through
-:func:`wmr_mj.register_controller`.
+and one nominal robot per member and the control period. Several names may share a factory
+(the paper's four do); its parameter objects may then be of each name's class. This module
+imports none of the controllers: the built-in ones register themselves from
+:mod:`wmr_mj.control`, others through :func:`wmr_mj.register_controller`.
 """
 
 from __future__ import annotations
@@ -58,8 +59,10 @@ def register(name: str, description: str, params_cls: type, factory: Factory) ->
         params_cls: a dataclass whose fields all have defaults (the ``[controller.NAME]``
             table).
         factory: builds the batched controller, see :data:`Factory`. A factory registered
-            under several names gets the members of all of them that share a batch, each
-            with its own parameter class.
+            under several names (the same object) gets the members of all of them that
+            share a batch of :func:`wmr_mj.simulate_batch`, each with its own parameter
+            class; :class:`~wmr_mj.sim.closed_loop.ClosedLoop` builds one a run of
+            neighbouring members of one factory.
 
     Raises:
         TypeError: an argument of the wrong type.

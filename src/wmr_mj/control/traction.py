@@ -1,9 +1,11 @@
 """``paper_tc``: the paper's controller with traction-aware safeguards (our extension).
 
-A configuration of :class:`~wmr_mj.control.paper.PaperController`: the slip estimator's
-bound and rate limit (its parameters), and :class:`TractionControl` as both its slip-feedback
-policy (the trust gate) and its torque limiter (the cap). ``compensate_slip = false`` keeps
-the cap and feeds back ``A(0)``.
+Also the factory of the paper's four controllers (:func:`paper_family`), since it is the
+one that decides where traction control runs. ``paper_tc`` is a configuration of
+:class:`~wmr_mj.control.paper.PaperController`: the slip estimator's bound and rate limit
+(its parameters), and :class:`TractionControl` as both its slip-feedback policy (the trust
+gate) and its torque limiter (the cap). ``compensate_slip = false`` keeps the cap and feeds
+back ``A(0)``.
 
 The paper assumes slip is "extremely small" (Assumption 1). On Coulomb contact, once the
 demanded traction exceeds ``mu N`` the wheel spins, and the compensated loop
@@ -316,7 +318,8 @@ class TractionControl:
 class OnSome:
     """Traction control on the members of ``mask``, the paper's own policy on the others.
 
-    Both run on every member (a batch of several controllers); each member gets its own's.
+    Both run on every member (a batch of several controllers); :func:`ops.where` gives each
+    member the output of its own policy.
 
     Args:
         traction: the traction control, built for every member.
@@ -351,10 +354,17 @@ def paper_family(
 ) -> PaperController:
     """The factory of ``paper``, ``uncompensated``, ``no_dob`` and ``paper_tc``, in any mix.
 
-    The parameters decide: members whose parameters are :class:`PaperTCParams` get
-    :class:`TractionControl` as their slip-feedback policy and torque limiter, the others
-    the paper's :class:`~wmr_mj.control.paper.CompensateSlip`. A comparison's chunk thus
-    runs all four as one batched controller.
+    Members whose parameters are :class:`PaperTCParams` get :class:`TractionControl` as
+    their slip-feedback policy and torque limiter, the others the paper's
+    :class:`~wmr_mj.control.paper.CompensateSlip`; slip compensation and the observer follow
+    each member's ``compensate_slip`` and ``use_observer``. A comparison's chunk thus runs
+    all four as one batched controller.
+
+    Args:
+        params: one parameter object a member (:class:`PaperParams` or
+            :class:`PaperTCParams`).
+        robots: each member's nominal robot.
+        control_dt: the control period, s.
     """
     tc = [isinstance(p, PaperTCParams) for p in params]
     if not any(tc):

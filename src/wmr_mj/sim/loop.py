@@ -106,9 +106,11 @@ def simulate_batch(
     done = 0
     for members in groups.values():
         # members of one controller factory next to each other: one batched controller each
-        kinds = [registry.get(names[i]).factory for i in members]
-        order = {id(f): j for j, f in enumerate(dict.fromkeys(kinds))}
-        rank = {i: order[id(f)] for i, f in zip(members, kinds, strict=True)}
+        # (by identity, as Controllers groups them: factories need not be hashable)
+        order: dict[int, int] = {}
+        for i in members:
+            order.setdefault(id(registry.get(names[i]).factory), len(order))
+        rank = {i: order[id(registry.get(names[i]).factory)] for i in members}
         members.sort(key=rank.__getitem__)
         share = sum(periods(scenarios[i]) for i in members)
         sub = _sub_progress(progress, done / total, share / total)
