@@ -1,7 +1,7 @@
 """Shared test set-up: the GL backend, the test tiers, and the fixtures several files use.
 
 GL: MuJoCo's backend is chosen here, before anything imports mujoco, exactly as the
-``wmr-mj`` command chooses it (:func:`wmr_mj.cli.watch.default_gl`): on a machine without
+``wmr-mj`` command chooses it (:func:`wmr_mj.gl.default_gl`): on a machine without
 a display ``MUJOCO_GL`` becomes ``egl`` (or ``osmesa``) unless it is set already, so the
 tests pass headless with ``MUJOCO_GL`` unset, and the commands they start inherit it.
 
@@ -25,7 +25,7 @@ from typing import Any
 import pytest
 
 import rerun_server  # tests/: also the benchmarks' server
-from wmr_mj.cli.watch import default_gl
+from wmr_mj.gl import default_gl
 
 default_gl()
 

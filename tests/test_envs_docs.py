@@ -10,7 +10,7 @@ import pytest
 
 pytest.importorskip("gymnasium")
 
-from wmr_mj.cli.watch import default_gl
+from wmr_mj.gl import default_gl
 
 default_gl()  # before mujoco is imported (a headless machine has no GLFW)
 

@@ -45,8 +45,8 @@ def make_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``wmr-mj``; returns the exit code."""
+    from ..gl import default_gl
     from .common import run_guarded
-    from .watch import default_gl
 
     def body() -> int:
         default_gl()  # before mujoco is imported: frames render headless too

@@ -10,7 +10,6 @@ run starts.
 from __future__ import annotations
 
 import argparse
-import os
 import re
 import socket
 import sys
@@ -20,6 +19,7 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 from ..errors import InputError
+from ..gl import check_offscreen, no_display
 
 if TYPE_CHECKING:
     from ..scenario import Scenario
@@ -30,29 +30,6 @@ if TYPE_CHECKING:
 DEFAULT_URL = "rerun+http://127.0.0.1:9876/proxy"
 _URL = re.compile(r"^(rerun|rerun\+http|rerun\+https)://[^/\s]+/proxy$")
 _SIZE = re.compile(r"^(\d+)x(\d+)$")
-
-
-def default_gl() -> str | None:
-    """Pick MuJoCo's offscreen GL backend where none is set and no display is there.
-
-    MuJoCo reads ``MUJOCO_GL`` once, when it is imported, and without it tries GLFW, which
-    needs a display. Headless on Linux this sets ``egl`` where libEGL is found, else
-    ``osmesa`` where libOSMesa is; an explicit ``MUJOCO_GL`` is left alone. Call it before
-    mujoco is imported.
-
-    Returns:
-        The backend set, or None when nothing was changed.
-
-    """
-    import ctypes.util
-
-    if "MUJOCO_GL" in os.environ or not _no_display() or "mujoco" in sys.modules:
-        return None
-    for backend, lib in (("egl", "EGL"), ("osmesa", "OSMesa")):
-        if ctypes.util.find_library(lib):
-            os.environ["MUJOCO_GL"] = backend
-            return backend
-    return None
 
 
 def add_watch_args(parser: argparse.ArgumentParser, *, camera: bool) -> None:
@@ -111,7 +88,7 @@ def live_options(args: argparse.Namespace) -> LiveOptions | None:
                 "rerun+http or rerun+https, path /proxy)"
             )
         _check_listening(url)
-    if getattr(args, "spawn", False) and _no_display():
+    if getattr(args, "spawn", False) and no_display():
         raise InputError(
             "--spawn: no display to open a Rerun viewer on (DISPLAY is not set); "
             "use --serve-web or --connect URL"
@@ -122,12 +99,6 @@ def live_options(args: argparse.Namespace) -> LiveOptions | None:
         serve_web=bool(getattr(args, "serve_web", False)),
     )
     return options if options.enabled else None
-
-
-def _no_display() -> bool:
-    return sys.platform.startswith("linux") and not (
-        os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
-    )
 
 
 def _check_listening(url: str) -> None:
@@ -174,6 +145,7 @@ def camera_request(args: argparse.Namespace, scenario: Scenario) -> CameraReques
         raise InputError(f"--camera-size {args.camera_size}: expected WIDTHxHEIGHT, e.g. 640x360")
     width, height = int(m.group(1)), int(m.group(2))
     check_camera(name, scenario, width, height, args.camera_fps)
+    check_offscreen(f"--camera {name}")
     return CameraRequest(name, args.camera_fps, width, height)
 
 

@@ -23,9 +23,13 @@ except ImportError as exc:  # pragma: no cover - exercised only without the extr
         "wmr_mj.envs needs Gymnasium: pip install 'wmr_mj[rl]' (gymnasium>=1.0)"
     ) from exc
 
-from .fleet import INFO_KEYS, RewardWeights
-from .track import TrackEnv
-from .vector import TrackVectorEnv
+from ..gl import default_gl
+
+default_gl()  # before .fleet imports mujoco: rgb_array frames render headless too
+
+from .fleet import INFO_KEYS, RewardWeights  # noqa: E402
+from .track import TrackEnv  # noqa: E402
+from .vector import TrackVectorEnv  # noqa: E402
 
 ENV_ID = "wmr_mj/Track-v0"
 """The registered environment's id."""

@@ -20,6 +20,7 @@ from gymnasium import spaces
 
 from ..control.observation import SIZE, bounds
 from ..errors import InputError
+from ..gl import check_offscreen, no_display
 from ..reference import make_reference
 from ..scenario import Scenario, load_scenario
 from .fleet import Fleet, RewardWeights
@@ -136,6 +137,12 @@ class TrackEnv(gym.Env[np.ndarray, np.ndarray]):
             from ..viz.camera import check_camera
 
             check_camera(camera, s, width, height, 30.0)
+            check_offscreen("Track-v0: render_mode 'rgb_array'")
+        if render_mode == "human" and no_display():
+            raise InputError(
+                "Track-v0: render_mode 'human': no display to open MuJoCo's viewer on "
+                "(DISPLAY is not set); render_mode='rgb_array' renders offscreen"
+            )
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None

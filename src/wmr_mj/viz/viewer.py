@@ -12,7 +12,6 @@ window ends the run there (the observer returns True), so outputs are still writ
 from __future__ import annotations
 
 import os
-import sys
 import threading
 import time
 from collections.abc import Callable, Mapping
@@ -21,6 +20,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..errors import InputError
+from ..gl import no_display
 from .scene import add_path, path_points
 
 if TYPE_CHECKING:
@@ -39,9 +39,7 @@ def check_display() -> None:
         InputError: no ``DISPLAY`` / ``WAYLAND_DISPLAY`` (Linux), or GLFW cannot start.
 
     """
-    if sys.platform.startswith("linux") and not (
-        os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
-    ):
+    if no_display():
         raise InputError(
             "view: no display (DISPLAY is not set); for pictures without one use "
             "`wmr-mj run SCENARIO --camera chase`"
