@@ -12,6 +12,7 @@ from wmr_mj.cli import main
 BAD_INPUTS = [
     (["no_such_scenario"], "unknown scenario 'no_such_scenario'; expected a .toml path or one of"),
     (["missing/file.toml"], "missing/file.toml: no such scenario file"),
+    (["/"], "/: is a folder; expected a scenario file"),
     (
         ["dry_circle", "--set", "terrain.mu=-0.3"],
         "bundled:dry_circle: terrain.mu: expected a number >= 0",
@@ -58,6 +59,10 @@ BAD_INPUTS = [
     (["dry_circle", "--set", "controller.nope.k1=1"], "controller.nope: unknown key"),
     (["dry_circle", "--controller", "nope"], "unknown controller 'nope'; expected one of: "),
     (["dry_circle", "--set", "terrain.mu"], "--set 'terrain.mu': expected KEY=VALUE"),
+    (
+        ["dry_circle", "--set", "terrain.patches[0].mu=0.1"],
+        "KEY[N] indexes a list only in a sweep's --grid",
+    ),
     (["dry_circle", "--set", "terrain.mu=1 2"], "--set terrain.mu: expected a TOML value"),
     (["dry_circle", "--set", "terrain.mu.x=1"], "terrain.mu is a value, not a table"),
     (["dry_circle", "--bogus-flag"], "unrecognized arguments: --bogus-flag"),
@@ -259,3 +264,8 @@ def test_library_errors_name_the_parameter_the_command_its_flag(call, library, f
     assert main(argv) == 2
     err = capsys.readouterr().err
     assert err.startswith(f"wmr-mj: error: {flag}"), err
+
+
+def test_a_scenario_given_twice_is_refused(capsys):
+    assert main(["compare", "wet_patch", "wet_patch", "--controllers", "paper"]) == 2
+    assert "wet_patch: given twice; expected each SCENARIO once" in capsys.readouterr().err

@@ -285,3 +285,11 @@ def test_a_short_ensemble_recording_has_the_other_members_paths(tmp_path):
     paths = _entity_paths(rrd)
     assert "/uncompensated/members/1" in paths and "/uncompensated/members/0" not in paths
     assert "/uncompensated/path" in paths
+
+
+def test_the_help_names_the_default_controllers(capsys):
+    from wmr_mj.experiments.suites import DEFAULT_CONTROLLERS
+
+    assert main(["compare", "--help"]) == 0
+    text = " ".join(capsys.readouterr().out.split())
+    assert f"or {','.join(DEFAULT_CONTROLLERS)})" in text

@@ -34,7 +34,11 @@ PATCH = '{shape = "circle", mu = 0.1, center = [%s, 0.0], radius = 1.0}'
 # (--set value, fragment). The examples first, then one case per check of the table.
 LATE_OR_MISSING = [
     ("robot.I=0.05", "robot.I: expected a yaw inertia > 0.08508 kg m^2"),
-    ("controller.paper.l1=500", "controller.paper.l1: expected l * control_dt < 0.7322"),
+    (
+        "controller.paper.l1=500",
+        "controller.paper.l1: expected l * control_dt < 0.7322 (the smallest reachable "
+        "estimate), so l1 < 366.1 at control_dt 0.002 s",
+    ),
     ("controller.uncompensated.l2=1000", "controller.uncompensated.l2: expected l * control_dt"),
     ("plant.mujoco.contact_timeconst=0.0015", "contact_timeconst: expected at least two physics"),
     ("plant.mujoco.friction_timeconst=0.001", "friction_timeconst: expected at least two physics"),

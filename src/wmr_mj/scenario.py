@@ -183,6 +183,8 @@ def resolve(path_or_name: str | Path) -> tuple[Path, str]:
     text = str(path_or_name)
     path = Path(text)
     if path.suffix == ".toml" or path.is_file() or "/" in text:
+        if path.is_dir():
+            raise InputError(f"{text}: is a folder; expected a scenario file")
         if not path.is_file():
             raise InputError(f"{text}: no such scenario file")
         return path, str(path)

@@ -77,6 +77,8 @@ def cmd_compare(args: argparse.Namespace) -> int:
     scenarios = [load_scenario(ref, overrides) for ref in refs]  # every input checked first
     names = [s.name for s in scenarios]
     for i, name in enumerate(names):
+        if refs[i] in refs[:i]:
+            raise InputError(f"{refs[i]}: given twice; expected each SCENARIO once")
         if name in names[:i]:
             raise InputError(
                 f"{refs[i]}: name {name!r} is also the name of {refs[names.index(name)]}; "
@@ -221,7 +223,12 @@ def add_compare_parser(sub: Any) -> None:
     p.add_argument("scenarios", nargs="*", metavar="SCENARIO", help="paths or bundled names")
     p.add_argument("--suite", help="a suite of suites.toml (scenarios, ensembles, expectations)")
     p.add_argument("--suites-file", help="a suites TOML file (default: the bundled one)")
-    p.add_argument("--controllers", help="comma-separated (default: the suite's, or all five)")
+    p.add_argument(
+        "--controllers",
+        # (suites.DEFAULT_CONTROLLERS, named here: importing suites costs 0.6 s a command)
+        help="comma-separated (default: the suite's, or paper,paper_tc,uncompensated,no_dob,"
+        "kanayama_pi)",
+    )
     p.add_argument(
         "--members",
         type=int,

@@ -143,10 +143,15 @@ def add_run_parser(sub: Any) -> None:
         "--rrd",
         "--save",  # Rerun's examples call it --save
         dest="rrd",
-        help="recording path (default: OUT/SCENARIO_CONTROLLER.rrd)",
+        help="recording path (default: OUT/SCENARIO_CONTROLLER.rrd, _mK before the suffix "
+        "with --member K)",
     )
     where.add_argument("--no-rrd", action="store_true", help="write no recording")
-    run.add_argument("--metrics", help="metrics JSON path (default: OUT/..metrics.json)")
+    run.add_argument(
+        "--metrics",
+        help="metrics JSON path (default: OUT/SCENARIO_CONTROLLER.metrics.json, _mK before the "
+        "suffix with --member K)",
+    )
     run.add_argument(
         "--trace",
         metavar="PATH",

@@ -62,6 +62,11 @@ def parse_set(text: str) -> tuple[str, Any]:
     """Parse one ``--set KEY=VALUE``: a dotted key and a TOML value (a bare word is a string)."""
     key, sep, raw = text.partition("=")
     key = key.strip()
+    if sep and "[" in key:
+        raise InputError(
+            f"--set {text!r}: KEY[N] indexes a list only in a sweep's --grid; --set replaces the "
+            "whole list (terrain.patches=[{...}, ...])"
+        )
     if not sep or not _KEY.match(key):
         raise InputError(f"--set {text!r}: expected KEY=VALUE with a dotted KEY like terrain.mu")
     raw = raw.strip()

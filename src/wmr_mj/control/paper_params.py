@@ -200,7 +200,7 @@ def check_observer_gains(p: PaperParams, robot: RobotParams, dt: float) -> None:
         require(
             gain * dt < floor,
             key,
-            f"l * control_dt < {floor:.4g} (the smallest reachable estimate) so the "
-            "discrete observer converges",
+            f"l * control_dt < {floor:.4g} (the smallest reachable estimate), so {key} < "
+            f"{floor / dt:.4g} at control_dt {dt:g} s, for the discrete observer to converge",
             gain,
         )
