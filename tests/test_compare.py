@@ -138,7 +138,7 @@ def test_without_a_suite_a_diverged_member_exits_1(capsys):
     # A 1 mm divergence bound: the start offset (0.22 m) counts as diverged at once.
     args = ["compare", "dry_circle", "--controllers", "paper", *SHORT]
     assert main([*args, "--set", "divergence_error=0.001"]) == 1
-    assert "diverged" in capsys.readouterr().err
+    assert "compare: members diverged: dry_circle / paper (1 of 1)" in capsys.readouterr().err
 
 
 def test_failing_expectation_exits_1_naming_scenario_controller_metric(tmp_path, capsys):
@@ -157,6 +157,13 @@ def test_failing_expectation_exits_1_naming_scenario_controller_metric(tmp_path,
     assert "FAIL dry_circle / paper / rms_position_error_m: mean" in err
     assert "impossible on purpose" in err
     assert "1 of 2 expectations met" in err
+    assert "--members" not in err  # the suite's own size: no note
+    code = main(
+        ["compare", "--suite", "strict", "--suites-file", str(suites), *SHORT, "--members", "1"]
+    )
+    assert code == 1
+    err = capsys.readouterr().err
+    assert "(the suite's expectations were set for 2 members; --members 1 was given)" in err
 
 
 def _results():

@@ -143,7 +143,7 @@ def _outputs(
     report, json_path, plot, rrd = paths
     from ..atomic import write_text
     from ..experiments.report import ensemble_table, markdown_report
-    from ..experiments.results import any_diverged, compare_results, member_metrics
+    from ..experiments.results import compare_results, diverged_counts, member_metrics
     from .watch import film, stream_runs
 
     results = compare_results(member_metrics(runs))
@@ -175,11 +175,20 @@ def _outputs(
             print(f"FAIL {f}", file=sys.stderr)
         n = len(suite.expectations)
         print(f"suite {suite.name}: {n - len(failures)} of {n} expectations met", file=sys.stderr)
+        sizes = {len(e["members"]) for per in results.values() for e in per.values()}
+        if failures and suite.members and sizes != {suite.members}:
+            print(
+                f"(the suite's expectations were set for {suite.members} members; "
+                f"--members {min(sizes)} was given)",
+                file=sys.stderr,
+            )
         return EXIT_FAILED if failures else EXIT_OK
     # Without a suite a divergence fails the command; a suite's expectations say which
     # divergences are expected (kanayama_pi on wet_patch in the ci suite).
-    if any_diverged(results):
-        print("compare: at least one member diverged", file=sys.stderr)
+    diverged = diverged_counts(results)
+    if diverged:
+        where = ", ".join(f"{s} / {c} ({n} of {total})" for s, c, n, total in diverged)
+        print(f"compare: members diverged: {where}", file=sys.stderr)
         return EXIT_FAILED
     return EXIT_OK
 

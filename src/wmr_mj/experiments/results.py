@@ -321,14 +321,18 @@ def member_metrics(runs: Ensembles) -> dict[str, dict[str, list[dict[str, Any]]]
     return {s: {c: [m.metrics for m in ms] for c, ms in per.items()} for s, per in runs.items()}
 
 
-def any_diverged(results: Mapping[str, Mapping[str, Mapping[str, Any]]]) -> bool:
-    """Whether any member of any scenario and controller diverged (compare JSON in)."""
-    return any(
-        bool(m["diverged"])
-        for per in results.values()
-        for entry in per.values()
-        for m in entry["members"]
-    )
+def diverged_counts(
+    results: Mapping[str, Mapping[str, Mapping[str, Any]]],
+) -> list[tuple[str, str, int, int]]:
+    """``(scenario, controller, diverged, members)`` where any member diverged (compare JSON in)."""
+    out = []
+    for scenario, per in results.items():
+        for controller, entry in per.items():
+            members = entry["members"]
+            n = sum(bool(m["diverged"]) for m in members)
+            if n:
+                out.append((scenario, controller, n, len(members)))
+    return out
 
 
 def compare(
