@@ -291,8 +291,8 @@ def test_trace_over_the_memory_budget_is_refused(monkeypatch, capsys):
     # 60 s at 500 Hz: 30,000 periods x 64 channels x 8 bytes = 14.6 MiB.
     code, err = _run(["--set", "duration=60"], capsys)
     assert code == 2
-    assert "duration: expected at most 40.96 s at control_dt = 0.002 s: the trace would take" in err
-    assert "over the budget of 0.00977 GiB (half the memory available)" in err
+    assert "duration: expected at most 40.96 s at control_dt = 0.002 s, for the trace" in err
+    assert "(this duration's: 0.0143 GiB) to fit the budget of 0.00977 GiB (half the memory" in err
 
 
 def test_physics_steps_budget_counts_the_settling(monkeypatch):

@@ -220,12 +220,12 @@ CHECKS: tuple[Check | Rule, ...] = (
     # Scale: what the run will cost (before anything divides by a tiny step).
     Check("duration", lambda c: scale.trace_bytes(c.s) <= scale.trace_budget(),
           lambda c: f"at most {scale.trace_budget() / scale.trace_bytes(c.s) * c.s.duration:.4g}"
-          f" s at control_dt = {c.s.plant.control_dt} s: the trace would take "
-          f"{scale.gib(scale.trace_bytes(c.s))}, over the budget of "
+          f" s at control_dt = {c.s.plant.control_dt} s, for the trace (this duration's: "
+          f"{scale.gib(scale.trace_bytes(c.s))}) to fit the budget of "
           f"{scale.gib(scale.trace_budget())} (half the memory available)"),
     Check("plant.physics_dt", lambda c: scale.physics_steps(c.s) <= scale.MAX_PHYSICS_STEPS,
           lambda c: f"a step giving at most {scale.MAX_PHYSICS_STEPS:.0e} physics steps "
-          f"(got {scale.physics_steps(c.s):.3g} over duration {c.s.duration} s)"),
+          f"(this one gives {scale.physics_steps(c.s):.3g} over duration {c.s.duration} s)"),
     Rule("plant.control_dt", _control_period, key="plant.control_dt"),
     Check("duration", lambda c: c.value >= c.s.plant.control_dt,
           lambda c: f"at least one control period ({c.s.plant.control_dt} s)"),
