@@ -102,7 +102,7 @@ def test_the_blueprint_shows_the_camera_beside_the_map(filmed):
 
 def test_camera_requests_are_checked_before_running(short):
     scenario = short("icy_patch")
-    with pytest.raises(InputError, match="--camera nope: unknown camera; expected one of chase"):
+    with pytest.raises(InputError, match="camera nope: unknown camera; expected one of chase"):
         check_camera("nope", scenario, W, H, 10.0)
     check_camera("track", scenario, W, H, 10.0)  # a camera of the MJCF model
     with pytest.raises(InputError, match="even sizes"):
@@ -110,7 +110,9 @@ def test_camera_requests_are_checked_before_running(short):
     with pytest.raises(InputError, match="positive"):
         check_camera("top", scenario, W, H, 0.0)
     ideal = short("paper_ideal", 0.2)
-    with pytest.raises(InputError, match=r"plant\.kind: --camera needs a MuJoCo plant"):
+    with pytest.raises(
+        InputError, match=r"camera: needs a MuJoCo plant; .* has plant\.kind 'ideal'"
+    ):
         check_camera("chase", ideal, W, H, 10.0)
 
 

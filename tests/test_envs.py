@@ -119,6 +119,11 @@ def test_bad_input() -> None:
         gym.make(ENV_ID, scenario="paper_ideal", render_mode="rgb_array")
     with pytest.raises(wmr_mj.InputError, match="members"):
         gym.make(ENV_ID, scenario="wet_patch", members=(5, 5))
+    # camera errors name the env's own parameters, not wmr-mj's --camera flags
+    with pytest.raises(wmr_mj.InputError, match=r"^Track-v0: camera nope: unknown camera"):
+        gym.make(ENV_ID, scenario="wet_patch", render_mode="rgb_array", camera="nope")
+    with pytest.raises(wmr_mj.InputError, match=r"^Track-v0: width, height 15, 320: expected even"):
+        gym.make(ENV_ID, scenario="wet_patch", render_mode="rgb_array", width=15)
     env = gym.make(ENV_ID, scenario="wet_patch", overrides=SHORT)
     with pytest.raises(wmr_mj.InputError, match="member"):
         env.reset(options={"member": -1})

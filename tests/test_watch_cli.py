@@ -83,7 +83,9 @@ def test_live_targets_are_checked_before_the_run(tmp_path, capsys, monkeypatch, 
 def test_a_camera_needs_a_mujoco_plant(tmp_path, capsys):
     argv = ["run", "paper_ideal", "--set", "duration=0.2", "--set", "eval_window=[0, 0.2]"]
     assert main([*argv, "--no-rrd", "--out", str(tmp_path), "--camera", "chase"]) == 2
-    assert "plant.kind: --camera needs a MuJoCo plant" in capsys.readouterr().err
+    assert "--camera: needs a MuJoCo plant; bundled:paper_ideal has plant.kind 'ideal'" in (
+        capsys.readouterr().err
+    )
 
 
 def test_save_is_rrd_as_rerun_examples_spell_it(tmp_path):

@@ -19,7 +19,7 @@ import numpy as np
 from gymnasium import spaces
 
 from ..control.observation import SIZE, bounds
-from ..errors import InputError
+from ..errors import ArgumentError, InputError
 from ..gl import check_offscreen, no_display
 from ..reference import make_reference
 from ..scenario import Scenario, load_scenario
@@ -136,7 +136,14 @@ class TrackEnv(gym.Env[np.ndarray, np.ndarray]):
         if render_mode == "rgb_array":
             from ..viz.camera import check_camera
 
-            check_camera(camera, s, width, height, 30.0)
+            try:
+                check_camera(camera, s, width, height, 30.0)
+            except ArgumentError as exc:  # named by the env's parameters (camera, width, height)
+                if exc.param == "camera_size":
+                    raise InputError(
+                        f"Track-v0: width, height {width}, {height}: {exc.detail}"
+                    ) from None
+                raise InputError(f"Track-v0: {exc}") from None
             check_offscreen("Track-v0: render_mode 'rgb_array'")
         if render_mode == "human" and no_display():
             raise InputError(

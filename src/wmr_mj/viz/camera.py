@@ -25,7 +25,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import rerun as rr
 
-from ..errors import InputError
+from ..errors import ArgumentError
 from .entities import time_index
 from .scene import add_path, path_points
 
@@ -159,19 +159,22 @@ def check_camera(name: str, scenario: Scenario, width: int, height: int, fps: fl
     """Reject a camera request before anything runs (one line naming what was expected).
 
     Raises:
-        InputError: an ideal-model scenario (nothing to render), an unknown camera name, odd
-            or too large a frame size, or a rate that is not positive and finite.
+        ArgumentError: naming ``camera``, ``camera_fps`` or ``camera_size`` (``wmr-mj``'s
+            ``--camera``...): an ideal-model scenario (nothing to render), an unknown camera
+            name, odd or too small a frame size, or a rate that is not positive and finite.
 
     """
     if scenario.plant.kind != "mujoco":
-        raise InputError(
-            f"{scenario.source}: plant.kind: --camera needs a MuJoCo plant, got "
-            f"{scenario.plant.kind!r}"
+        raise ArgumentError(
+            "camera",
+            f"needs a MuJoCo plant; {scenario.source} has plant.kind {scenario.plant.kind!r}",
         )
     if not (math.isfinite(fps) and fps > 0):
-        raise InputError(f"--camera-fps {fps}: expected a positive number of frames per s")
+        raise ArgumentError("camera_fps", "expected a positive number of frames per s", str(fps))
     if width < 16 or height < 16 or width % 2 or height % 2:
-        raise InputError(f"--camera-size {width}x{height}: expected even sizes of 16 px or more")
+        raise ArgumentError(
+            "camera_size", "expected even sizes of 16 px or more", f"{width}x{height}"
+        )
     if name in BUILTIN:
         return
     from ..plants.mujoco import build_model
@@ -179,7 +182,7 @@ def check_camera(name: str, scenario: Scenario, width: int, height: int, fps: fl
     names = model_cameras(build_model())
     if name not in names:
         choices = ", ".join([*BUILTIN, *names])
-        raise InputError(f"--camera {name}: unknown camera; expected one of {choices}")
+        raise ArgumentError("camera", f"unknown camera; expected one of {choices}", name)
 
 
 class CameraObserver:
