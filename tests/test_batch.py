@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 import re
+import warnings
 
 import numpy as np
 import pytest
@@ -238,3 +239,18 @@ def test_the_paper_family_runs_as_one_batched_controller(monkeypatch) -> None:
         assert any(capped) == (name == "paper_tc"), name
     assert np.all(np.isnan(batch[3].trace["d_hat_v"]))
     assert np.all(np.isfinite(batch[2].trace["d_hat_v"]))
+
+
+def test_an_observer_off_member_beside_observer_members_ignores_its_gains() -> None:
+    # no_dob's observer gains are never checked (it does not run alone); beside paper's
+    # members the family's observer runs for all, with gain 0 for no_dob: no overflow.
+    s = wmr_mj.load_scenario(
+        "wet_start",
+        {"duration": 0.3, "eval_window": [0.0, 0.3], "controller.no_dob.l1": 1e7,
+         "controller.no_dob.l2": 1e7},
+    )  # fmt: skip
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
+        batch = wmr_mj.simulate_batch([s, s], ["paper", "no_dob"])
+    for name, run in zip(["paper", "no_dob"], batch, strict=True):
+        assert_same_run(wmr_mj.simulate(s, name), run, name)

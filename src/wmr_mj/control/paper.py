@@ -162,7 +162,12 @@ class PaperController:
         self.adaptation = AdaptiveLaw(
             gamma=each("gamma"), m_bounds=(m_lo, m_hi), I_bounds=(I_lo, I_hi), dt=control_dt
         )
-        self.observer = DisturbanceObserver(l1=each("l1"), l2=each("l2"), dt=control_dt)
+        # members without the observer get gain 0 (state and estimate stay 0): their own
+        # gains were never checked, and in a batch with observer members it runs for all
+        def gain(key: str) -> Value:
+            return gather([getattr(p, key) if p.use_observer else 0.0 for p in params])
+
+        self.observer = DisturbanceObserver(l1=gain("l1"), l2=gain("l2"), dt=control_dt)
         self._use_observer = each("use_observer")
         self._any_observer = any(p.use_observer for p in params)
         self._adapt = each("use_adaptation")
