@@ -96,6 +96,15 @@ def test_summary_json_and_figures_are_written(repro) -> None:
         assert set(on_disk["runs"][name]["position_error"]) == {"1s", "3s", "10s"}
         assert on_disk["runs"][name]["peak_torque_Nm"]["tau_L"] > 0
     assert on_disk["compute_time_s"]["paper_10s_run_wall"] > 0
+    from wmr_mj.cli.paper import summary_table
+
+    text = summary_table(summary, out)  # what wmr-mj paper prints
+    lines = text.splitlines()
+    assert len(lines) == 2 + len(summary["runs"]) + 2
+    errors = summary["runs"]["no_dob"]["position_error"]
+    row = next(line.split() for line in lines if line.startswith("no_dob "))
+    assert row[1:4] == [f"{errors[k]['position_error_m']:.3g}" for k in ("1s", "3s", "10s")]
+    assert lines[-1].startswith(f"written in {out}: paper_repro.json, paper_repro_traces.npz")
     pytest.importorskip("matplotlib")
     assert on_disk["figures"] == "written"
     for png in ("fig1_trajectory.png", "fig2_torques_velocities.png", "fig3_errors_slip.png",
