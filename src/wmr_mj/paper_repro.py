@@ -34,14 +34,11 @@ from typing import Any
 import numpy as np
 
 from .atomic import atomic_path, write_text
+from .metrics import position_error
 
 SCENARIO = "paper_ideal"
 ERROR_TIMES = (1.0, 3.0, 10.0)  # s
 SMOOTH_SAMPLES = 21  # moving average of the true disturbance for the observer figure (21 ms)
-
-
-def _position_error(trace: dict[str, np.ndarray]) -> np.ndarray:
-    return np.hypot(trace["x_r"] - trace["x"], trace["y_r"] - trace["y"])
 
 
 def _sample_at(trace: dict[str, np.ndarray], t: float) -> int:
@@ -75,7 +72,7 @@ def disturbance_truth(trace: dict[str, np.ndarray], r: float, b: float) -> dict[
 
 def _run_figures(run: Any, window: tuple[float, float]) -> dict[str, Any]:
     tr = run.trace
-    err = _position_error(tr)
+    err = position_error(tr)
     errors = {}
     for t in ERROR_TIMES:
         k = _sample_at(tr, t)
@@ -249,8 +246,8 @@ def write_figures(with_dob: Any, without_dob: Any, out: Path) -> list[str]:
     ax.set(xlabel="x (m)", ylabel="y (m)", title="Fig. 1: tracking the reference")
     ax.set_aspect("equal")
     ax.legend(loc="upper right", fontsize=8)
-    ax_e.semilogy(t, _position_error(a), label="with observer", **style["with"])
-    ax_e.semilogy(t, _position_error(n), label="without observer", **style["without"])
+    ax_e.semilogy(t, position_error(a), label="with observer", **style["with"])
+    ax_e.semilogy(t, position_error(n), label="without observer", **style["without"])
     ax_e.axhline(0.01, color="k", lw=0.8, ls=":", label="1 cm")
     ax_e.set(xlabel="t (s)", ylabel="position error (m)", title="position error")
     ax_e.legend(fontsize=8)

@@ -24,7 +24,7 @@ def non_finite_torque(t: float) -> str:
 
 def position_error(err: float, limit: float, t: float) -> str:
     """The reason of a member ``err`` (m) from its reference, beyond ``limit`` (m), at ``t``."""
-    return f"position error {err:.2f} m > {limit} m at t={t:.3f} s"
+    return f"position error {err:.4g} m beyond the limit of {limit:g} m at t={t:.3f} s"
 
 
 def plant_problem(issue: str, t: float) -> str:
