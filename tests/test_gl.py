@@ -4,13 +4,14 @@ from __future__ import annotations
 
 import ctypes.util
 import os
+import re
 import subprocess
 import sys
 
 import pytest
 
 import wmr_mj
-from wmr_mj.gl import check_offscreen, default_gl, no_display
+from wmr_mj.gl import default_gl, no_display, offscreen_ready
 
 linux = pytest.mark.skipif(not sys.platform.startswith("linux"), reason="MUJOCO_GL is Linux's")
 
@@ -24,18 +25,25 @@ def headless(monkeypatch):
 
 @linux
 def test_frames_without_a_display_need_an_offscreen_backend(headless) -> None:
+    from wmr_mj.errors import ArgumentError
+    from wmr_mj.viz.camera import check_camera
+
+    scenario = wmr_mj.load_scenario("dry_circle")
     assert no_display()
     for value in ("", "glfw", "GLFW "):
         headless.setenv("MUJOCO_GL", value)
-        with pytest.raises(wmr_mj.InputError, match=r"^--camera chase: no display.*MUJOCO_GL=egl"):
-            check_offscreen("--camera chase")
+        assert not offscreen_ready()
+        with pytest.raises(ArgumentError) as caught:
+            check_camera("chase", scenario, 64, 48, 10.0)
+        assert re.match(r"^--camera chase: no display.*MUJOCO_GL=egl", caught.value.flag())
     for value in ("egl", "osmesa", " EGL"):
         headless.setenv("MUJOCO_GL", value)
-        check_offscreen("--camera chase")
+        assert offscreen_ready()
+        check_camera("chase", scenario, 64, 48, 10.0)
     headless.setenv("DISPLAY", ":0")
     headless.setenv("MUJOCO_GL", "glfw")
-    assert not no_display()
-    check_offscreen("--camera chase")
+    assert not no_display() and offscreen_ready()
+    check_camera("chase", scenario, 64, 48, 10.0)
 
 
 @linux
@@ -54,7 +62,9 @@ def test_the_env_refuses_frames_it_cannot_render(headless) -> None:
     import wmr_mj.envs
 
     headless.setenv("MUJOCO_GL", "glfw")
-    with pytest.raises(wmr_mj.InputError, match=r"render_mode 'rgb_array': no display"):
+    with pytest.raises(
+        wmr_mj.InputError, match=r"^Track-v0: camera chase: no display.*MUJOCO_GL=egl"
+    ):
         gym.make("wmr_mj/Track-v0", scenario="dry_circle", render_mode="rgb_array")
     with pytest.raises(wmr_mj.InputError, match=r"render_mode 'human': no display"):
         gym.make("wmr_mj/Track-v0", scenario="dry_circle", render_mode="human")

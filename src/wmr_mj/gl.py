@@ -3,15 +3,13 @@
 MuJoCo reads ``MUJOCO_GL`` once, when it is imported, and without it tries GLFW, which needs
 a display: headless, a frame then fails deep inside MuJoCo. :func:`default_gl` picks an
 offscreen backend before mujoco is imported (``wmr-mj`` and ``import wmr_mj.envs`` call it);
-:func:`check_offscreen` refuses frames in one line where none was picked.
+:func:`offscreen_ready` says whether frames can render (the camera check asks it).
 """
 
 from __future__ import annotations
 
 import os
 import sys
-
-from .errors import InputError
 
 OFFSCREEN = ("egl", "osmesa")
 """MuJoCo's backends that render without a display (Linux)."""
@@ -45,17 +43,6 @@ def default_gl() -> str | None:
     return None
 
 
-def check_offscreen(what: str) -> None:
-    """Refuse camera frames where MuJoCo would try GLFW without a display.
-
-    Args:
-        what: what asked for the frames, for the message (``--camera``, ``render_mode``).
-
-    Raises:
-        InputError: no display and ``MUJOCO_GL`` names no offscreen backend.
-    """
-    if no_display() and os.environ.get("MUJOCO_GL", "").strip().lower() not in OFFSCREEN:
-        raise InputError(
-            f"{what}: no display, and MUJOCO_GL is not egl or osmesa; set MUJOCO_GL=egl "
-            "(or osmesa) before mujoco is imported"
-        )
+def offscreen_ready() -> bool:
+    """Whether camera frames can render: a display, or ``MUJOCO_GL`` an offscreen backend."""
+    return not no_display() or os.environ.get("MUJOCO_GL", "").strip().lower() in OFFSCREEN

@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 from ..errors import InputError
-from ..gl import check_offscreen, no_display
+from ..gl import no_display
 
 if TYPE_CHECKING:
     from ..scenario import Scenario
@@ -145,7 +145,6 @@ def camera_request(args: argparse.Namespace, scenario: Scenario) -> CameraReques
         raise InputError(f"--camera-size {args.camera_size}: expected WIDTHxHEIGHT, e.g. 640x360")
     width, height = int(m.group(1)), int(m.group(2))
     check_camera(name, scenario, width, height, args.camera_fps)
-    check_offscreen(f"--camera {name}")
     return CameraRequest(name, args.camera_fps, width, height)
 
 

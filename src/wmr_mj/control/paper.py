@@ -162,6 +162,7 @@ class PaperController:
         self.adaptation = AdaptiveLaw(
             gamma=each("gamma"), m_bounds=(m_lo, m_hi), I_bounds=(I_lo, I_hi), dt=control_dt
         )
+
         # members without the observer get gain 0 (state and estimate stay 0): their own
         # gains were never checked, and in a batch with observer members it runs for all
         def gain(key: str) -> Value:

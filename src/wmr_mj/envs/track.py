@@ -20,7 +20,7 @@ from gymnasium import spaces
 
 from ..control.observation import SIZE, bounds
 from ..errors import ArgumentError, InputError
-from ..gl import check_offscreen, no_display
+from ..gl import no_display
 from ..reference import make_reference
 from ..scenario import Scenario, load_scenario
 from .fleet import Fleet, RewardWeights
@@ -144,7 +144,6 @@ class TrackEnv(gym.Env[np.ndarray, np.ndarray]):
                         f"Track-v0: width, height {width}, {height}: {exc.detail}"
                     ) from None
                 raise InputError(f"Track-v0: {exc}") from None
-            check_offscreen("Track-v0: render_mode 'rgb_array'")
         if render_mode == "human" and no_display():
             raise InputError(
                 "Track-v0: render_mode 'human': no display to open MuJoCo's viewer on "

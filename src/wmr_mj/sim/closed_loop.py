@@ -9,8 +9,8 @@ control period. The controllers never read truth; truth goes only to the trace.
 One loop serves every batch size: a batch of one runs on its scalar plant with floats, a
 larger batch on the batched plant with (B,) arrays, through the same code (the laws are
 written over :mod:`wmr_mj.ops`, with the same bits either way). Members of one controller
-factory next to each other share one batched controller. A member that stops, stops alone: its trace
-ends at that sample, and the plant leaves it where it was.
+factory next to each other share one batched controller. A member that stops, stops alone:
+its trace ends at that sample, and the plant leaves it where it was.
 """
 
 from __future__ import annotations

@@ -3,8 +3,8 @@
 Scenarios that share a model structure (:func:`wmr_mj.plants.structure_key`) run as one batch
 of :class:`~wmr_mj.sim.closed_loop.ClosedLoop`, whatever their controllers: members of one
 controller factory (``paper``, ``uncompensated``, ``no_dob`` and ``paper_tc`` have one) share
-one batched controller. A batch of one runs on floats, the same laws with
-the same bits. A member's numbers do not depend on the batch it ran in.
+one batched controller. A batch of one runs on floats, the same laws with the same bits. A
+member's numbers do not depend on the batch it ran in.
 """
 
 from __future__ import annotations
@@ -107,11 +107,11 @@ def simulate_batch(
     for members in groups.values():
         # members of one controller factory next to each other: one batched controller each
         # (by identity, as Controllers groups them: factories need not be hashable)
-        order: dict[int, int] = {}
+        kind = {i: id(registry.get(names[i]).factory) for i in members}
+        first: dict[int, int] = {}
         for i in members:
-            order.setdefault(id(registry.get(names[i]).factory), len(order))
-        rank = {i: order[id(registry.get(names[i]).factory)] for i in members}
-        members.sort(key=rank.__getitem__)
+            first.setdefault(kind[i], len(first))
+        members.sort(key=lambda i: first[kind[i]])
         share = sum(periods(scenarios[i]) for i in members)
         sub = _sub_progress(progress, done / total, share / total)
         looks = {j: watched[i] for j, i in enumerate(members) if watched.get(i)}

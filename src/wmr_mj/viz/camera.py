@@ -26,6 +26,7 @@ import numpy as np
 import rerun as rr
 
 from ..errors import ArgumentError
+from ..gl import offscreen_ready
 from .entities import time_index
 from .scene import add_path, path_points
 
@@ -161,7 +162,8 @@ def check_camera(name: str, scenario: Scenario, width: int, height: int, fps: fl
     Raises:
         ArgumentError: naming ``camera``, ``camera_fps`` or ``camera_size`` (``wmr-mj``'s
             ``--camera``...): an ideal-model scenario (nothing to render), an unknown camera
-            name, odd or too small a frame size, or a rate that is not positive and finite.
+            name, odd or too small a frame size, a rate that is not positive and finite, or
+            no display with no offscreen backend chosen (:func:`wmr_mj.gl.offscreen_ready`).
 
     """
     if scenario.plant.kind != "mujoco":
@@ -174,6 +176,13 @@ def check_camera(name: str, scenario: Scenario, width: int, height: int, fps: fl
     if width < 16 or height < 16 or width % 2 or height % 2:
         raise ArgumentError(
             "camera_size", "expected even sizes of 16 px or more", f"{width}x{height}"
+        )
+    if not offscreen_ready():
+        raise ArgumentError(
+            "camera",
+            "no display, and MUJOCO_GL is not egl or osmesa; set MUJOCO_GL=egl (or osmesa) "
+            "before mujoco is imported",
+            name,
         )
     if name in BUILTIN:
         return
