@@ -47,6 +47,7 @@ nav:
   - Tuning: tuning.md
   - Watching a run: watching.md
   - Traces out: traces.md
+  - Output formats: formats.md
   - Gymnasium: gym.md
   - CLI reference: cli.md
   - Input checks and layers: checks.md

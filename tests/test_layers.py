@@ -1,7 +1,7 @@
 """The package's layers, as import-linter's contract in pyproject.toml holds them.
 
 ``lint-imports`` reads the imports without running them; the contract is the layer order of
-docs/design.md (one folder a layer, each using only those below it) and no import cycle
+docs/architecture.md (one folder a layer, each using only those below it) and no import cycle
 between the modules of any one package.
 """
 

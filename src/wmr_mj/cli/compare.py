@@ -1,7 +1,7 @@
 """``wmr-mj compare``: the command-line layer over :mod:`wmr_mj.experiments`.
 
 Every scenario's ensemble with every controller, in parallel: the ensemble and nominal
-tables, the compare JSON of ``docs/design.md``, recordings of the nominal members, a plot of
+tables, the compare JSON of ``docs/formats.md``, recordings of the nominal members, a plot of
 every member, and the gate of a suite (exit 1 when an expectation fails; without a suite,
 exit 1 when any member diverged). The library (ensembles, engines, statistics, suites,
 tables) lives in :mod:`wmr_mj.experiments` and has no argparse.

@@ -4,9 +4,9 @@
 scenario and controller that share a model structure, controller by controller), hands them
 to an :class:`~wmr_mj.experiments.engine.Engine`, and collects per member its metrics (and,
 when asked, its path and the nominal member's full run). :func:`compare_results` turns the
-members' metrics into the JSON of ``docs/design.md``: per scenario and controller the nominal
-member's metrics at the top, ``members``, ``summary`` and ``paired`` (against every other
-controller of the scenario).
+members' metrics into the compare JSON of ``docs/formats.md``: per scenario and controller
+the nominal member's metrics at the top, ``members``, ``summary`` and ``paired`` (against
+every other controller of the scenario).
 """
 
 from __future__ import annotations
@@ -274,7 +274,7 @@ def _map(
 def compare_results(
     metrics: Mapping[str, Mapping[str, Sequence[Mapping[str, Any]]]],
 ) -> dict[str, dict[str, dict[str, Any]]]:
-    """The compare JSON of ``docs/design.md`` from every member's metrics.
+    """The compare JSON of ``docs/formats.md`` from every member's metrics.
 
     Args:
         metrics: ``{scenario: {controller: [metrics of member 0, member 1, ...]}}``; every

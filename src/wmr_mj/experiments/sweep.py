@@ -4,7 +4,7 @@ The work is cut into fixed batches (``chunk`` members that share a model structu
 grid points and controllers, controller by controller), the same for every engine and worker count,
 so one command gives one set of numbers wherever it runs. An engine maps :func:`run_batch`
 over the batches; finished batches go to the resume cache as they arrive. The result is the
-sweep JSON of ``design.md``: ``{"axes": {key: values}, "points": [{"overrides": {...},
+sweep JSON of ``docs/formats.md``: ``{"axes": {key: values}, "points": [{"overrides": {...},
 "results": <the compare JSON of that point>}, ...]}``. Wall-clock times are left out of it:
 they differ from run to run and are not a result.
 """

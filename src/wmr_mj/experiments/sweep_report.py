@@ -1,6 +1,6 @@
 """A sweep's markdown table and its figures, read from the sweep JSON alone.
 
-Each point's results follow the compare JSON of ``design.md``: per controller the nominal
+Each point's results follow the compare JSON of ``docs/formats.md``: per controller the nominal
 member's metrics, and with an ensemble a ``summary`` (``mean``, ``ci95`` per metric,
 ``rate`` and ``ci95`` for ``diverged``) and ``paired`` statistics. Where a point has no
 summary (one member) its nominal value stands alone, without a band.

@@ -75,7 +75,7 @@ class TuneResult:
     """What :func:`tune` returns.
 
     Attributes:
-        json: the study JSON of ``docs/design.md``.
+        json: the study JSON of ``docs/formats.md``.
         study: the Optuna study (for plots).
         best_params: the best trial's tuned keys -> values (empty if no trial is feasible).
         held_out_line: one line: whether tuning helped on the judging members.
