@@ -51,6 +51,8 @@ def _controllers(args: argparse.Namespace, suite: Any) -> list[str]:
 def cmd_compare(args: argparse.Namespace) -> int:
     """``wmr-mj compare``: ensembles, tables, JSON, recordings, plot, and a suite's gate."""
     from ..experiments.engine import LocalEngine
+    from ..experiments.family import load_family
+    from ..experiments.family import resolve as resolve_family
     from ..experiments.results import run_ensembles
     from ..experiments.suites import load_suite, suites_file
     from ..scenario import load_scenario, resolve
@@ -70,12 +72,21 @@ def cmd_compare(args: argparse.Namespace) -> int:
         require_matplotlib("--plot")
     suite = load_suite(args.suite, suites_path) if args.suite else None
     refs = list(args.scenarios) + (list(suite.scenarios) if suite else [])
-    if not refs:
-        raise InputError("compare: expected at least one SCENARIO or --suite NAME")
+    family_refs = list(args.family or ())
+    if not refs and not family_refs:
+        raise InputError("compare: expected at least one SCENARIO, --family FILE or --suite NAME")
     controllers = _controllers(args, suite)
-    overrides = {**(suite.overrides() if suite else {}), **scenario_overrides(args, refs)}
+    bases = [load_family(f).base for f in family_refs]
+    overrides = {
+        **(suite.overrides() if suite else {}),
+        **scenario_overrides(args, refs + bases),
+    }
     scenarios = [load_scenario(ref, overrides) for ref in refs]  # every input checked first
-    names = [s.name for s in scenarios]
+    families = [load_family(f, overrides) for f in family_refs]
+    # A family's draw 0 stands for it where one scenario is needed (camera, live).
+    nominal = scenarios + [f.draw(0).scenario for f in families]
+    refs = refs + family_refs
+    names = [s.name for s in nominal]
     for i, name in enumerate(names):
         if refs[i] in refs[:i]:
             raise InputError(f"{refs[i]}: given twice; expected each SCENARIO once")
@@ -88,7 +99,8 @@ def cmd_compare(args: argparse.Namespace) -> int:
     if args.rrd is not None and len(refs) > 1:  # one recording per scenario, see below
         rrd0 = Path(args.rrd)
         rrds = [("--rrd", rrd0.with_name(f"{rrd0.stem}_{n}{rrd0.suffix}")) for n in names]
-    inputs = [resolve(ref)[0] for ref in refs] + [suites_path or suites_file()]
+    inputs = [resolve(ref)[0] for ref in refs[: len(scenarios)]] + [suites_path or suites_file()]
+    inputs += [resolve_family(f)[0] for f in family_refs] + [resolve(b)[0] for b in bases]
     report, json_path, plot, *_ = check_outputs(
         [("--report", args.report), ("--json", args.json), ("--plot", args.plot), *rrds], inputs
     )
@@ -96,17 +108,17 @@ def cmd_compare(args: argparse.Namespace) -> int:
     from .watch import camera_request, live_options
 
     live = live_options(args)
-    cameras = [camera_request(args, s) for s in scenarios]  # every scenario checked
+    cameras = [camera_request(args, s) for s in nominal]  # every scenario checked
     camera = cameras[0]
     if camera is not None and rrd is None and live is None:
         raise InputError("--camera: the frames go into a recording; add --rrd or a live flag")
     # Live without a camera streams the nominal members as they run (their chunks run in
     # this process); camera frames are rendered after the runs, so those streams follow them.
-    session, watchers = (None, {}) if camera is not None else _live(live, scenarios, controllers)
+    session, watchers = (None, {}) if camera is not None else _live(live, nominal, controllers)
     try:
         with progress("compare") as bar:
             runs = run_ensembles(
-                scenarios,
+                [*scenarios, *families],
                 controllers,
                 members=args.members,
                 engine=LocalEngine(args.workers),
@@ -121,7 +133,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
                 if (name, c) in watchers:
                     watchers[(name, c)].finish(ms[0].run)
         paths = (report, json_path, plot, rrd)
-        return _outputs(suite, refs, runs, paths, camera, live, session)
+        return _outputs(suite, refs, runs, paths, camera, live, session, families)
     finally:
         if session is not None:
             session.close()
@@ -135,6 +147,7 @@ def _outputs(
     camera: Any,
     live: Any,
     session: Any,
+    families: Any = (),
 ) -> int:
     """Tables, report, JSON, recordings, live streams, plot and the gate of finished runs.
 
@@ -142,7 +155,7 @@ def _outputs(
     """
     report, json_path, plot, rrd = paths
     from ..atomic import write_text
-    from ..experiments.report import ensemble_table, markdown_report
+    from ..experiments.report import ensemble_table, families_markdown, markdown_report
     from ..experiments.results import compare_results, diverged_counts, member_metrics
     from .watch import film, stream_runs
 
@@ -154,7 +167,7 @@ def _outputs(
     print(ensemble_table(results), end="")
     if report is not None:
         title = f"Comparison{': suite ' + suite.name if suite else ''}"
-        write_text(report, markdown_report(results, title, failures))
+        write_text(report, markdown_report(results, title, failures) + families_markdown(families))
     if json_path is not None:
         write_text(json_path, to_json(results))
     nominal = [ms[0].run for per in runs.values() for ms in per.values()]
@@ -230,6 +243,13 @@ def add_compare_parser(sub: Any) -> None:
     """Add the ``compare`` subcommand to the CLI's subparsers."""
     p = sub.add_parser("compare", help="every scenario's ensemble with every controller; gate")
     p.add_argument("scenarios", nargs="*", metavar="SCENARIO", help="paths or bundled names")
+    p.add_argument(
+        "--family",
+        action="append",
+        metavar="FILE",
+        help="a family (a .toml path or a bundled family's name): its draws 0..N-1 are the "
+        "members (repeatable)",
+    )
     p.add_argument("--suite", help="a suite of suites.toml (scenarios, ensembles, expectations)")
     p.add_argument("--suites-file", help="a suites TOML file (default: the bundled one)")
     p.add_argument(
@@ -242,7 +262,8 @@ def add_compare_parser(sub: Any) -> None:
         "--members",
         type=int,
         default=None,
-        help="members per scenario (default: the suite's, else the scenario's ensemble.members)",
+        help="members per scenario or draws per family (default: the suite's, else the "
+        "scenario's ensemble.members or the family's members)",
     )
     add_override_args(p, "every scenario")
     p.add_argument("--workers", type=int, default=None, help="worker processes (default: cores)")

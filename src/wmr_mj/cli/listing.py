@@ -1,4 +1,4 @@
-"""``wmr-mj list``: bundled scenarios and controllers, one line each."""
+"""``wmr-mj list``: bundled scenarios, families and controllers, one line each."""
 
 from __future__ import annotations
 
@@ -9,15 +9,20 @@ from .common import EXIT_OK
 
 
 def cmd_list(args: argparse.Namespace) -> int:
-    """``wmr-mj list``: bundled scenarios and controllers, one line each."""
+    """``wmr-mj list``: bundled scenarios, families and controllers, one line each."""
     from ..control import registry
+    from ..experiments.family import describe_all as describe_families
     from ..scenario import describe_all
 
     scenarios = describe_all()
+    families = describe_families()
     specs = registry.controllers()
-    width = max([len(n) for n, _ in scenarios] + [len(n) for n in specs])
+    width = max([len(n) for n, _ in scenarios + families] + [len(n) for n in specs])
     print("scenarios:")
     for name, desc in scenarios:
+        print(f"  {name:<{width}}  {desc}")
+    print("families:")
+    for name, desc in families:
         print(f"  {name:<{width}}  {desc}")
     print("controllers:")
     for name, spec in specs.items():
@@ -27,5 +32,5 @@ def cmd_list(args: argparse.Namespace) -> int:
 
 def add_list_parser(sub: Any) -> None:
     """Add the ``list`` subcommand to the CLI's subparsers."""
-    lst = sub.add_parser("list", help="bundled scenarios and controllers")
+    lst = sub.add_parser("list", help="bundled scenarios, families and controllers")
     lst.set_defaults(func=cmd_list)

@@ -39,11 +39,25 @@ def cmd_run(args: argparse.Namespace) -> int:
     from ..control import registry
     from ..scenario import load_scenario, resolve
 
-    scenario = load_scenario(args.scenario, scenario_overrides(args, [args.scenario]))
-    if args.member:
-        from ..experiments.ensemble import member
+    if (args.scenario is None) == (args.family is None):
+        raise InputError("run: expected a SCENARIO or --family FILE (one of them)")
+    if args.member < 0:
+        raise InputError(f"--member: expected an integer >= 0, got {args.member}")
+    if args.family is not None:
+        from ..experiments.family import load_family
+        from ..experiments.family import resolve as resolve_family
 
-        scenario = member(scenario, args.member)
+        base = load_family(args.family).base
+        family = load_family(args.family, scenario_overrides(args, [base]))
+        scenario = family.draw(args.member).scenario
+        inputs = [resolve_family(args.family)[0], resolve(base)[0]]
+    else:
+        scenario = load_scenario(args.scenario, scenario_overrides(args, [args.scenario]))
+        if args.member:
+            from ..experiments.ensemble import member
+
+            scenario = member(scenario, args.member)
+        inputs = [resolve(args.scenario)[0]]  # a bundled file too: never write over the package
     name = scenario.controller.kind if args.controller is None else args.controller
     registry.get(name)
     stem = f"{scenario.name}_{name}" + (f"_m{args.member}" if args.member else "")
@@ -57,7 +71,6 @@ def cmd_run(args: argparse.Namespace) -> int:
             rrd = out / f"{stem}.rrd"
         if metrics is None:
             metrics = out / f"{stem}.metrics.json"
-    inputs = [resolve(args.scenario)[0]]  # a bundled file too: never write over the package
     rrd_path, metrics_path, trace_path = check_outputs(
         [(rrd_label, rrd), (metrics_label, metrics), ("--trace", args.trace)], inputs
     )
@@ -128,14 +141,23 @@ def _finish(
 def add_run_parser(sub: Any) -> None:
     """Add the ``run`` subcommand to the CLI's subparsers."""
     run = sub.add_parser("run", help="run one scenario with one controller")
-    run.add_argument("scenario", help="a scenario .toml path or a bundled scenario's name")
+    run.add_argument(
+        "scenario", nargs="?", help="a scenario .toml path or a bundled scenario's name"
+    )
+    run.add_argument(
+        "--family",
+        metavar="FILE",
+        help="run draw --member K of a family (a .toml path or a bundled family's name) "
+        "instead of a scenario",
+    )
     run.add_argument("--controller", help="controller name (default: the scenario's)")
     run.add_argument(
         "--member",
         type=int,
         default=0,
         metavar="K",
-        help="run member K of the scenario's ensemble (default: 0, the scenario itself)",
+        help="run member K of the scenario's ensemble, or draw K of --family (default: 0, the "
+        "scenario itself)",
     )
     add_override_args(run, "the scenario")
     where = run.add_mutually_exclusive_group()

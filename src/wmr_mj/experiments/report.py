@@ -148,3 +148,16 @@ def markdown_report(
     if failures:
         parts.append("Failed expectations:\n\n" + "".join(f"- FAIL {f}\n" for f in failures))
     return "\n".join(parts)
+
+
+def families_markdown(families: Sequence[Any]) -> str:
+    """What each family of a comparison draws: its base, seed and every varied dimension."""
+    if not families:
+        return ""
+    lines = ["", "## Families", ""]
+    for f in families:
+        lines += [f"`{f.name}`: draws of `{f.base}` (seed {f.seed}). {f.description}", ""]
+        lines += _head(["key", "drawn from"])
+        lines += [_row([f"`{k}`", text]) for k, text in f.ranges().items()]
+        lines.append("")
+    return "\n".join(lines)

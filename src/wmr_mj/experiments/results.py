@@ -25,6 +25,7 @@ from ..scenario import Scenario
 from . import statistics
 from .engine import CHUNK, Engine, LocalEngine, check_memory, grouped_chunks
 from .ensemble import ensemble
+from .family import Family
 
 PATH_EVERY = 10
 """A member's path keeps every PATH_EVERY-th sample of its trace (x, y)."""
@@ -52,6 +53,7 @@ class MemberRun:
         path: ``(n, 2)`` true positions (x, y, m), every :data:`PATH_EVERY`-th sample, or
             None when not asked for.
         run: the full :class:`wmr_mj.sim.Run`, or None when not asked for.
+        draw: a family's drawn values for this member (:class:`~.family.Draw`), else None.
     """
 
     member: int
@@ -59,6 +61,7 @@ class MemberRun:
     diverged_reason: str | None
     path: np.ndarray | None = None
     run: Any = None
+    draw: dict[str, Any] | None = None
 
 
 @dataclass(frozen=True)
@@ -111,8 +114,16 @@ Ensembles = dict[str, dict[str, list[MemberRun]]]
 """``{scenario name: {controller: [member 0, member 1, ...]}}``."""
 
 
+def _expand(item: Scenario | Family, members: int | None) -> tuple[list[Scenario], list[Any]]:
+    """A scenario's ensemble members, or a family's draws, with the draws' values."""
+    if isinstance(item, Family):
+        draws = item.draws(members)
+        return [d.scenario for d in draws], [d.values for d in draws]
+    return ensemble(item, members), []
+
+
 def run_ensembles(
-    scenarios: Sequence[Scenario],
+    scenarios: Sequence[Scenario | Family],
     controllers: Sequence[str],
     *,
     members: int | None = None,
@@ -126,9 +137,11 @@ def run_ensembles(
     """Run every member of every scenario with every controller.
 
     Args:
-        scenarios: nominal scenarios, each with its own name.
+        scenarios: nominal scenarios or families, each with its own name; a family's members
+            are its draws ``0..members-1``, each member's :attr:`MemberRun.draw` its values.
         controllers: registered controller names.
-        members: members per scenario (default: each scenario's ``ensemble.members``).
+        members: members per scenario (default: each scenario's ``ensemble.members``, each
+            family's ``members``).
         engine: where to run (default: :class:`LocalEngine` on every core).
         chunk: members per unit of work; fixes the numbers' grouping, never the workers.
         paths: keep each member's path (for ensemble plots and recordings).
@@ -157,7 +170,8 @@ def run_ensembles(
             )
     for c in controllers:
         registry.get(c)
-    expanded = [ensemble(s, members) for s in scenarios]
+    pairs = [_expand(s, members) for s in scenarios]
+    expanded = [e for e, _ in pairs]
     labels = [
         (si, c, k) for c in controllers for si, e in enumerate(expanded) for k in range(len(e))
     ]
@@ -182,6 +196,8 @@ def run_ensembles(
     for si, name in enumerate(names):
         for c in controllers:
             out[name][c] = sorted(per[(si, c)], key=lambda r: r.member)
+            for r in out[name][c] if pairs[si][1] else ():
+                r.draw = pairs[si][1][r.member]
     return out
 
 
@@ -317,8 +333,15 @@ def _number(value: Any) -> float:
 
 
 def member_metrics(runs: Ensembles) -> dict[str, dict[str, list[dict[str, Any]]]]:
-    """``{scenario: {controller: [metrics of each member]}}`` from :func:`run_ensembles`."""
-    return {s: {c: [m.metrics for m in ms] for c, ms in per.items()} for s, per in runs.items()}
+    """``{scenario: {controller: [metrics of each member]}}`` from :func:`run_ensembles`.
+
+    A family's member also has its drawn values under ``"draw"``.
+    """
+    return {s: {c: [_with_draw(m) for m in ms] for c, ms in per.items()} for s, per in runs.items()}
+
+
+def _with_draw(m: MemberRun) -> dict[str, Any]:
+    return m.metrics if m.draw is None else {**m.metrics, "draw": m.draw}
 
 
 def diverged_counts(
