@@ -17,7 +17,7 @@ from wmr_mj.errors import InputError
 from wmr_mj.experiments.distributions import parse
 from wmr_mj.experiments.family import ATTEMPTS, bundled_names, load_family
 from wmr_mj.experiments.results import member_metrics, run_ensembles
-from wmr_mj.experiments.tune import TUNING_OFFSET
+from wmr_mj.experiments.training import TUNING_OFFSET, tuning_set
 
 
 def _family(tmp_path: Path, body: str, name: str = "fam") -> Path:
@@ -170,10 +170,11 @@ def test_a_fixed_value_of_a_varied_key_is_refused(tmp_path):
 
 def test_tuning_draws_never_meet_judging_draws():
     family = load_family("wet_eights")
-    tuning = family.tuning_draws(4)
-    assert [d.index for d in tuning] == [TUNING_OFFSET + j for j in range(4)]
+    tuning = tuning_set(family, 4)
+    assert [s.member for s in tuning] == [TUNING_OFFSET + j for j in range(4)]
+    assert tuning[1] == family.draw(TUNING_OFFSET + 1).scenario
     judged = {json.dumps(d.values) for d in family.draws(64)}
-    assert not judged & {json.dumps(d.values) for d in tuning}
+    assert not judged & {json.dumps(family.draw(s.member).values) for s in tuning}
 
 
 # ----------------------------------------------------------------------- bundled families

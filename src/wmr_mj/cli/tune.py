@@ -52,13 +52,17 @@ def cmd_tune(args: argparse.Namespace) -> int:
     from .. import __version__
     from ..atomic import write_text
     from ..experiments import tune_report
+    from ..experiments.family import load_family
+    from ..experiments.family import resolve as resolve_family
     from ..experiments.tune import tune
     from ..scenario import resolve
 
     refs = list(args.scenarios)
-    if not refs:
-        raise InputError("tune: expected at least one SCENARIO")
-    overrides = scenario_overrides(args, refs)
+    families = list(args.family or ())
+    if not refs and not families:
+        raise InputError("tune: expected at least one SCENARIO or --family FILE")
+    bases = [load_family(f).base for f in families]
+    overrides = scenario_overrides(args, refs + bases)
     plots: list[Path] = []
     if args.plots is not None:
         from ..experiments.plots import require_matplotlib
@@ -66,7 +70,8 @@ def cmd_tune(args: argparse.Namespace) -> int:
         require_matplotlib("--plots")
         folder = check_folder("--plots", args.plots)
         plots = [folder / "history.png", folder / "importances.png"]
-    inputs = [resolve(r)[0] for r in refs] + [Path(p) for p in args.params or ()]
+    inputs = [resolve(r)[0] for r in refs + bases] + [Path(p) for p in args.params or ()]
+    inputs += [resolve_family(f)[0] for f in families]
     json_path, report, params_out, *_ = check_outputs(
         [
             ("--json", args.json),
@@ -83,12 +88,14 @@ def cmd_tune(args: argparse.Namespace) -> int:
             result = tune(
                 refs,
                 args.controller,
+                families=families,
                 space=args.space,
                 trials=args.trials,
                 members=args.members,
                 sampler=args.sampler,
                 seed=args.seed,
                 objective=args.objective,
+                objective_stat=args.objective_stat,
                 overrides=overrides,
                 engine=engine,
                 storage=storage,
@@ -134,6 +141,13 @@ def add_tune_parser(sub: Any) -> None:
         "tune", help="tune a controller's parameters on training members; judge on held-out"
     )
     p.add_argument("scenarios", nargs="*", metavar="SCENARIO", help="training scenarios")
+    p.add_argument(
+        "--family",
+        action="append",
+        metavar="FILE",
+        help="a training family: tuned on its tuning draws, judged on its draws 0..N-1 "
+        "(repeatable)",
+    )
     p.add_argument("--controller", required=True, help="the controller tuned")
     p.add_argument(
         "--space",
@@ -156,6 +170,13 @@ def add_tune_parser(sub: Any) -> None:
         "--objective",
         default="rms_position_error_m",
         help="metric minimised, normalised by the loaded parameters' (default: %(default)s)",
+    )
+    p.add_argument(
+        "--objective-stat",
+        default="mean",
+        metavar="STAT",
+        help="how each scenario's tuning members are summarised: mean, max, or cvar:ALPHA "
+        "(the mean of the worst share ALPHA; cvar:0.2 is the worst 20 %%) (default: mean)",
     )
     p.add_argument(
         "--generation",

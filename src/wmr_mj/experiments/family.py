@@ -197,12 +197,6 @@ class Family:
         count = self.members if n is None else n
         return [self.draw(start + j) for j in range(count)]
 
-    def tuning_draws(self, n: int) -> list[Draw]:
-        """The draws tuning uses: ``TUNING_OFFSET + j``, ``j < n``, never judged."""
-        from .tune import TUNING_OFFSET
-
-        return self.draws(n, TUNING_OFFSET)
-
 
 def _patch_summary(patches: list[dict[str, Any]]) -> dict[str, Any]:
     mus = [p["mu"] for p in patches]

@@ -14,6 +14,7 @@ scenario checks refuse as FAILED with the reason in ``refused``.
 
 from __future__ import annotations
 
+import math
 import warnings
 from collections.abc import Mapping, Sequence
 from typing import Any
@@ -132,6 +133,51 @@ def means(metrics: Sequence[Mapping[str, Any]], objective: str) -> tuple[float, 
     )
     finite = values[np.isfinite(values)]
     return (float(np.mean(finite)) if finite.size else float("nan")), int(bad)
+
+
+STATS = ("mean", "cvar:ALPHA", "max")
+"""How ``--objective-stat`` summarises the members' values (ALPHA in (0, 1])."""
+
+
+def check_stat(stat: str) -> str:
+    """``stat`` if it is ``mean``, ``max`` or ``cvar:ALPHA`` with ``0 < ALPHA <= 1``.
+
+    Raises:
+        InputError: anything else, naming ``--objective-stat``.
+    """
+    if stat in ("mean", "max"):
+        return stat
+    head, _, alpha = stat.partition(":")
+    try:
+        ok = head == "cvar" and 0.0 < float(alpha) <= 1.0
+    except ValueError:
+        ok = False
+    if not ok:
+        raise InputError(
+            f"--objective-stat {stat!r}: expected mean, max or cvar:ALPHA with 0 < ALPHA <= 1 "
+            "(cvar:0.2: the mean of the worst 20 % of the members)"
+        )
+    return stat
+
+
+def summarize(metrics: Sequence[Mapping[str, Any]], objective: str, stat: str) -> tuple[float, int]:
+    """``stat`` of ``objective`` over the finite members, and the number of infeasible members.
+
+    ``mean`` is :func:`means`; ``max`` the largest value; ``cvar:ALPHA`` the mean of the
+    ``ceil(ALPHA n)`` largest of the ``n`` finite values (the worst share ALPHA, since lower
+    is better; at least one value).
+    """
+    mean, bad = means(metrics, objective)
+    if stat == "mean":
+        return mean, bad
+    values = np.array([np.nan if m[objective] is None else float(m[objective]) for m in metrics])
+    finite = np.sort(values[np.isfinite(values)])[::-1]
+    if not finite.size:
+        return float("nan"), bad
+    if stat == "max":
+        return float(finite[0]), bad
+    tail = max(1, math.ceil(float(stat.partition(":")[2]) * finite.size - 1e-9))
+    return float(np.mean(finite[:tail])), bad
 
 
 def tell(

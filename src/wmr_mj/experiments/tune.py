@@ -7,10 +7,12 @@ seed and ``k`` alone, and every ensemble ``compare``, a suite or a sweep judges 
 member 0 included) is ever a tuning member. ``wmr-mj run SCENARIO --member 1000003``
 rebuilds tuning member 3.
 
-**Objective.** Per training scenario, the mean of the objective metric over its tuning
-members, divided by the same mean of the controller with its parameters as loaded (the
-scenario's, after ``--params`` and ``--set``: the *baseline*) on the same members; then the
-mean over the scenarios. 1.0 is the loaded parameters; lower is better. A trial with a
+**Objective.** Per training scenario, a statistic (``objective_stat``: the mean by default,
+the largest value, or the CVaR, the mean of the worst share ALPHA) of the objective metric
+over its tuning members, divided by the same statistic of the controller with its parameters
+as loaded (the scenario's, after ``--params`` and ``--set``: the *baseline*) on the same
+members; then the mean over the scenarios (a family's tuning draws are its members,
+:mod:`.training`). 1.0 is the loaded parameters; lower is better. A trial with a
 diverged member, or a non-finite objective on one, is infeasible: with TPE it is told to
 Optuna with its value and a violated constraint (``Trial.set_constraint``), so TPE ranks it
 behind every feasible trial; CMA-ES and random search have no constraints, so there it is
@@ -49,14 +51,13 @@ from ..errors import InputError
 from ..scenario import Scenario
 from . import study as study_mod
 from .engine import CHUNK, Engine, LocalEngine, check_memory, chunks
-from .ensemble import MAX_MEMBERS, ensemble, member
+from .ensemble import MAX_MEMBERS
 from .results import SUMMARY_METRICS, Chunk, compare_results, simulate_chunk
 from .space import Dimension, check_space, loaded_point, parse_space
 from .study import SAMPLERS
+from .training import TUNING_OFFSET, Target, judging_set, nominal, tuning_set
 from .tune_report import held_out_line
 
-TUNING_OFFSET = 1_000_000
-"""Index of a scenario's first tuning member (above any judging ensemble's members)."""
 GENERATION = 8
 """Trials asked at once (one engine job); fixed by the command, never by the workers."""
 JUDGE_MEMBERS = 16
@@ -67,7 +68,7 @@ assert TUNING_OFFSET > MAX_MEMBERS
 
 def tuning_members(scenario: Scenario, members: int) -> list[Scenario]:
     """The tuning members of ``scenario``: its members ``TUNING_OFFSET + j``, ``j < members``."""
-    return [member(scenario, TUNING_OFFSET + j) for j in range(members)]
+    return tuning_set(scenario, members)
 
 
 @dataclass
@@ -108,12 +109,14 @@ def tune(
     scenarios: Sequence[str],
     controller: str,
     *,
+    families: Sequence[str] = (),
     space: Sequence[str] | Mapping[str, str] | None = None,
     trials: int = 64,
     members: int = 8,
     sampler: str = "tpe",
     seed: int = 0,
     objective: str = "rms_position_error_m",
+    objective_stat: str = "mean",
     overrides: Mapping[str, Any] | None = None,
     engine: Engine | None = None,
     storage: str | None = None,
@@ -127,6 +130,8 @@ def tune(
 
     Args:
         scenarios: training scenarios (paths or bundled names), each with its own name.
+        families: training families (paths or bundled names): their tuning draws train,
+            their draws ``0 .. judge_members-1`` judge.
         controller: the registered controller tuned.
         space: ``["KEY=SPEC", ...]`` or ``{KEY: SPEC}`` (:mod:`.space`); None: the
             controller's declared ``TUNABLE`` space.
@@ -135,6 +140,9 @@ def tune(
         sampler: ``"tpe"``, ``"cmaes"`` or ``"random"``.
         seed: the sampler's seed.
         objective: the metric minimised (one of the summarised metrics).
+        objective_stat: how a scenario's members are summarised: ``"mean"``, ``"max"`` or
+            ``"cvar:ALPHA"`` (the mean of the worst share ALPHA), see
+            :func:`.study.summarize`.
         overrides: dotted keys applied to every scenario first (``--params``, ``--set``).
         engine: where the members run (default: :class:`LocalEngine` on every core).
         storage: an Optuna storage URL (``sqlite:///study.db``); None: in memory.
@@ -152,31 +160,36 @@ def tune(
     """
     from optuna.trial import TrialState
 
-    from ..scenario import load_scenario
-
     start = time.perf_counter()
     overrides = dict(overrides or {})
     _check_args(sampler, objective, trials, members, judge_members, generation, seed)
-    if not scenarios:
-        raise InputError("tune: expected at least one SCENARIO")
+    study_mod.check_stat(objective_stat)
+    targets = [Target(r) for r in scenarios] + [Target(f, family=True) for f in families]
+    if not targets:
+        raise InputError("tune: expected at least one SCENARIO or --family")
     dims = parse_space(space, controller)
-    base = [load_scenario(ref, overrides) for ref in scenarios]
+    loaded_targets = [t.load(overrides) for t in targets]
+    base = [nominal(x) for x in loaded_targets]
     names = [s.name for s in base]
     for i, name in enumerate(names):
         if name in names[:i]:
-            raise InputError(f"{scenarios[i]}: name {name!r} is also the name of another SCENARIO")
-    check_space(dims, scenarios, overrides)
+            raise InputError(
+                f"{targets[i].ref}: name {name!r} is also the name of another SCENARIO"
+            )
+    check_space(dims, [t.base_ref(overrides) for t in targets], overrides)
     if resume and storage is None:
         raise InputError("--resume: needs --storage (or an output beside which the study lives)")
     engine = engine or LocalEngine()
     settings = {
         "controller": controller,
         "scenarios": list(scenarios),
+        **({"families": list(families)} if families else {}),
         "space": {d.key: d.spec for d in dims},
         "members": members,
         "sampler": sampler,
         "seed": seed,
         "objective": objective,
+        "objective_stat": objective_stat,
         "overrides": {k: repr(v) for k, v in overrides.items()},
         "generation": generation,
     }
@@ -195,34 +208,38 @@ def tune(
             progress(finished / max(total, 1))
 
     if "baseline" not in st.user_attrs:
-        group = [m for s in base for m in tuning_members(s, members)]
+        group = [m for x in loaded_targets for m in tuning_set(x, members)]
         runs = _run(group, controller, engine, chunk, tick)
         baseline = {}
         for j, name in enumerate(names):
-            mean, bad = study_mod.means(runs[j * members : (j + 1) * members], objective)
-            baseline[name] = {"mean": mean, "infeasible_members": bad}
+            part = runs[j * members : (j + 1) * members]
+            mean, bad = study_mod.means(part, objective)
+            value, _ = study_mod.summarize(part, objective, objective_stat)
+            baseline[name] = {"mean": mean, "value": value, "infeasible_members": bad}
         st.set_user_attr("baseline", baseline)
     baseline = st.user_attrs["baseline"]
     for name in names:
-        if not (np.isfinite(baseline[name]["mean"]) and baseline[name]["mean"] > 0):
+        if not (np.isfinite(baseline[name]["value"]) and baseline[name]["value"] > 0):
             raise InputError(
-                f"{name}: {objective} of {controller} as loaded is {baseline[name]['mean']!r} on "
-                "the tuning members; the objective is normalised by it, so expected a number > 0"
+                f"{name}: {objective_stat} of {objective} of {controller} as loaded is "
+                f"{baseline[name]['value']!r} on the tuning members; the objective is normalised "
+                "by it, so expected a number > 0"
             )
 
     def evaluate(batch: list[Any]) -> None:
         """Run a generation's trials as one job, then tell them in trial order."""
-        loaded: dict[int, list[Scenario]] = {}
+        loaded: dict[int, list[list[Scenario]]] = {}
         refused: dict[int, str] = {}
         for i, trial in enumerate(batch):
             try:
-                loaded[i] = [load_scenario(r, {**overrides, **trial.params}) for r in scenarios]
+                with_trial = {**overrides, **trial.params}
+                loaded[i] = [tuning_set(t.load(with_trial), members) for t in targets]
             except InputError as exc:
                 refused[i] = str(exc)
         jobs: list[Scenario] = []
         for j in range(len(base)):  # one scenario's members of every trial side by side
             for i in loaded:
-                jobs.extend(tuning_members(loaded[i][j], members))
+                jobs.extend(loaded[i][j])
         tick(len(refused) * trial_runs)
         runs = iter(_run(jobs, controller, engine, chunk, tick))
         per: dict[tuple[int, int], list[dict[str, Any]]] = {}
@@ -235,8 +252,8 @@ def tune(
                 continue
             ratios, bad = {}, 0
             for j, name in enumerate(names):
-                mean, b = study_mod.means(per[(i, j)], objective)
-                ratios[name], bad = mean / baseline[name]["mean"], bad + b
+                value, b = study_mod.summarize(per[(i, j)], objective, objective_stat)
+                ratios[name], bad = value / baseline[name]["value"], bad + b
             study_mod.tell(st, trial, sampler, ratios, bad)
 
     while True:
@@ -262,7 +279,7 @@ def tune(
         evaluate(batch)
     return _finish(
         st,
-        scenarios,
+        targets,
         base,
         dims,
         controller,
@@ -307,7 +324,7 @@ def _check_args(
 
 def _finish(
     study: Any,
-    refs: Sequence[str],
+    targets: Sequence[Target],
     base: Sequence[Scenario],
     dims: Sequence[Dimension],
     controller: str,
@@ -321,8 +338,6 @@ def _finish(
 ) -> TuneResult:
     """The study JSON, the best trial, and the judging of the best against the loaded."""
     from optuna.trial import TrialState
-
-    from ..scenario import load_scenario
 
     objective = settings["objective"]
     told = sorted(study_mod.told(study), key=lambda t: t.user_attrs["index"])
@@ -348,8 +363,9 @@ def _finish(
         names = [s.name for s in base]
         # The loaded parameters as the best trial: the tuned runs would be the default runs.
         same = best["params"] == loaded_point(base, dims)
-        tuned = [] if same else [load_scenario(r, {**overrides, **best["params"]}) for r in refs]
-        groups = [ensemble(s, judge_members) for s in [*tuned, *base]]
+        tuned = [] if same else [t.load({**overrides, **best["params"]}) for t in targets]
+        judged = [t.load(overrides) for t in targets]
+        groups = [judging_set(x, judge_members) for x in [*tuned, *judged]]
         runs = _run([m for g in groups for m in g], controller, engine, chunk, tick)
         n, k = judge_members, len(tuned)
         metrics = {}
@@ -368,8 +384,10 @@ def _finish(
         line = "held out: not judged (--judge-members 0)"
     data = {
         "controller": controller,
-        "scenarios": list(refs),
+        "scenarios": [t.ref for t in targets if not t.family],
+        **({"families": [t.ref for t in targets if t.family]} if settings.get("families") else {}),
         "objective": objective,
+        "objective_stat": settings["objective_stat"],
         "space": {d.key: d.spec for d in dims},
         "sampler": settings["sampler"],
         "seed": settings["seed"],
