@@ -12,9 +12,7 @@ from wmr_mj.experiments.tune import tune
 
 
 def _members(values, diverged=()):
-    return [
-        {"rms_position_error_m": v, "diverged": i in diverged} for i, v in enumerate(values)
-    ]
+    return [{"rms_position_error_m": v, "diverged": i in diverged} for i, v in enumerate(values)]
 
 
 VALUES = [0.4, 0.1, 1.0, 0.2, 0.3]  # sorted worst first: 1.0, 0.4, 0.3, 0.2, 0.1

@@ -17,6 +17,8 @@ that the step that takes a member too far ends its episode.
 
 from __future__ import annotations
 
+import functools
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -95,6 +97,8 @@ class Fleet:
         residual: a registered controller whose torques the action corrects, or None (the
             action is the torque).
         reward: the reward's weights.
+        draw: member index -> its scenario (default: the scenario's ensemble member; a
+            family's draws with ``family=``).
 
     Attributes:
         dt: control period, s.
@@ -104,11 +108,17 @@ class Fleet:
     """
 
     def __init__(
-        self, scenario: Scenario, size: int, residual: str | None, reward: RewardWeights
+        self,
+        scenario: Scenario,
+        size: int,
+        residual: str | None,
+        reward: RewardWeights,
+        draw: Callable[[int], Scenario] | None = None,
     ) -> None:
         if residual is not None:
             registry.get(residual)  # an unknown name fails here, listing the valid ones
         self.scenario = scenario
+        self.draw = draw if draw is not None else functools.partial(ensemble_member, scenario)
         self.size = size
         self.residual = residual
         self.reward = reward
@@ -129,7 +139,7 @@ class Fleet:
         """
         for i in slots:
             self._leave(i)
-        scenarios = [ensemble_member(self.scenario, int(k)) for k in members]
+        scenarios = [self.draw(int(k)) for k in members]
         idx = np.array(slots, dtype=np.int64)
         c = _Cohort(idx, scenarios, self.residual)
         self._cohorts.append(c)

@@ -28,13 +28,50 @@ from .fleet import Fleet, RewardWeights
 RENDER_MODES = ("rgb_array", "human")
 
 
-def load(scenario: str | Scenario, overrides: Mapping[str, Any] | None) -> Scenario:
+def load(scenario: str | Scenario | None, overrides: Mapping[str, Any] | None) -> Scenario:
     """The scenario by name, path or object, with ``overrides`` (dotted keys) applied."""
     if isinstance(scenario, Scenario):
         if overrides:
             raise InputError("Track-v0: overrides: expected none with a Scenario object")
         return scenario
-    return load_scenario(scenario, overrides)
+    return load_scenario("wet_patch" if scenario is None else scenario, overrides)
+
+
+class Draws:
+    """A family's draws for resets: training draws in order, or the one a reset names.
+
+    Each reset without ``options["member"]`` takes the next training draw
+    (``TUNING_OFFSET + j``, ``j = 0, 1, ...``: never a judging draw), so passing ``family=``
+    is domain randomization over the family's distributions.
+    """
+
+    def __init__(self, family: Any, overrides: Mapping[str, Any] | None) -> None:
+        from ..experiments.family import load_family
+        from ..experiments.training import TUNING_OFFSET
+
+        self.family = load_family(family, overrides)
+        self.next = TUNING_OFFSET
+
+    def scenario(self, k: int) -> Scenario:
+        """Draw ``k``'s scenario."""
+        return self.family.draw(k).scenario
+
+    def take(self) -> int:
+        """The next training draw's index."""
+        k, self.next = self.next, self.next + 1
+        return k
+
+
+def load_source(
+    scenario: str | Scenario | None, overrides: Mapping[str, Any] | None, family: Any
+) -> tuple[Scenario, Draws | None]:
+    """The nominal scenario and, with ``family``, its draws (``scenario`` must then be None)."""
+    if family is None:
+        return load(scenario, overrides), None
+    if scenario is not None:
+        raise InputError("Track-v0: scenario and family: expected one of them")
+    draws = Draws(family, overrides)
+    return draws.scenario(0), draws
 
 
 def member_range(scenario: Scenario, members: Any) -> tuple[int, int]:
@@ -62,14 +99,24 @@ def spaces_of() -> tuple[spaces.Box, spaces.Box]:
 
 
 def reset_member(
-    options: Mapping[str, Any] | None, rng: np.random.Generator, lo: int, hi: int
+    options: Mapping[str, Any] | None,
+    rng: np.random.Generator,
+    lo: int,
+    hi: int,
+    draws: Draws | None = None,
 ) -> int:
-    """The member a reset runs: ``options["member"]`` if given, else drawn from ``rng``."""
+    """The member a reset runs.
+
+    ``options["member"]`` if given, else a family's next training draw, else one drawn from
+    ``rng`` in ``[lo, hi)``.
+    """
     if options and options.get("member") is not None:
         k = options["member"]
         if isinstance(k, bool) or not isinstance(k, int | np.integer) or k < 0:
             raise InputError(f"Track-v0: options['member']: expected an integer >= 0, got {k!r}")
         return int(k)
+    if draws is not None:
+        return draws.take()
     return int(rng.integers(lo, hi))
 
 
@@ -77,12 +124,16 @@ class TrackEnv(gym.Env[np.ndarray, np.ndarray]):
     """One robot tracking a scenario's reference (see the module's docstring).
 
     Args:
-        scenario: a bundled scenario's name, a path, or a :class:`~wmr_mj.Scenario`.
+        scenario: a bundled scenario's name, a path, or a :class:`~wmr_mj.Scenario`
+            (default ``"wet_patch"``; none with ``family``).
         overrides: dotted scenario keys (as ``--set``), e.g. ``{"duration": 4.0}``.
         residual: a registered controller; the action then corrects its torques.
         render_mode: None, ``"rgb_array"`` (camera frames) or ``"human"`` (MuJoCo's viewer).
         members: ``(lo, hi)``: resets without ``options["member"]`` draw a member in
             ``[lo, hi)``; default ``(0, ensemble.members)`` of the scenario.
+        family: a family (name or path) instead of a scenario: each reset without
+            ``options["member"]`` takes its next training draw (:class:`Draws`), and
+            ``options={"member": K}`` runs its draw K.
         position_weight: reward weight of the squared position error, 1/m^2.
         heading_weight: reward weight of the squared heading error, 1/rad^2.
         effort_weight: reward weight of the squared torque fractions.
@@ -98,11 +149,12 @@ class TrackEnv(gym.Env[np.ndarray, np.ndarray]):
 
     def __init__(
         self,
-        scenario: str | Scenario = "wet_patch",
+        scenario: str | Scenario | None = None,
         overrides: Mapping[str, Any] | None = None,
         residual: str | None = None,
         render_mode: str | None = None,
         members: Any = None,
+        family: Any = None,
         position_weight: float = 1.0,
         heading_weight: float = 0.1,
         effort_weight: float = 0.001,
@@ -110,7 +162,9 @@ class TrackEnv(gym.Env[np.ndarray, np.ndarray]):
         width: int = 480,
         height: int = 320,
     ) -> None:
-        self.scenario = load(scenario, overrides)
+        self.scenario, self.draws = load_source(scenario, overrides, family)
+        if family is not None and members is not None:
+            raise InputError("Track-v0: members: a family's resets take its training draws")
         s = self.scenario
         mujoco = s.plant.kind == "mujoco"
         self.metadata = {
@@ -125,7 +179,9 @@ class TrackEnv(gym.Env[np.ndarray, np.ndarray]):
         self.render_mode = render_mode
         self.members = member_range(s, members)
         weights = RewardWeights(float(position_weight), float(heading_weight), float(effort_weight))
-        self.fleet = Fleet(s, 1, residual, weights)
+        self.fleet = Fleet(
+            s, 1, residual, weights, None if self.draws is None else self.draws.scenario
+        )
         self.observation_space, self.action_space = spaces_of()
         self._running = False
         self._plant: Any = None
@@ -155,7 +211,7 @@ class TrackEnv(gym.Env[np.ndarray, np.ndarray]):
     ) -> tuple[np.ndarray, dict[str, Any]]:
         """Start an episode: member ``options["member"]``, or one drawn from the seed."""
         super().reset(seed=seed)
-        k = reset_member(options, self.np_random, *self.members)
+        k = reset_member(options, self.np_random, *self.members, self.draws)
         obs, info = self.fleet.start([0], [k])
         self._running = True
         self._plant, self._k = self.fleet.render_target(0), 0

@@ -26,7 +26,7 @@ from ..control.observation import SIZE
 from ..errors import InputError
 from ..scenario import Scenario
 from .fleet import INFO_KEYS, Fleet, RewardWeights
-from .track import load, member_range, reset_member, spaces_of
+from .track import load_source, member_range, reset_member, spaces_of
 
 
 class TrackVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
@@ -46,11 +46,12 @@ class TrackVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
     def __init__(
         self,
         num_envs: int = 1,
-        scenario: str | Scenario = "wet_patch",
+        scenario: str | Scenario | None = None,
         overrides: Mapping[str, Any] | None = None,
         residual: str | None = None,
         render_mode: str | None = None,
         members: Any = None,
+        family: Any = None,
         position_weight: float = 1.0,
         heading_weight: float = 0.1,
         effort_weight: float = 0.001,
@@ -66,12 +67,15 @@ class TrackVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
         rendering = {"camera", "width", "height"}
         if set(unused) - rendering:
             raise InputError(f"Track-v0: unknown arguments {sorted(set(unused) - rendering)}")
-        self.scenario = load(scenario, overrides)
+        self.scenario, self.draws = load_source(scenario, overrides, family)
+        if family is not None and members is not None:
+            raise InputError("Track-v0: members: a family's resets take its training draws")
         self.num_envs = num_envs
         self.render_mode = None
         self.members = member_range(self.scenario, members)
         weights = RewardWeights(float(position_weight), float(heading_weight), float(effort_weight))
-        self.fleet = Fleet(self.scenario, num_envs, residual, weights)
+        draw = None if self.draws is None else self.draws.scenario
+        self.fleet = Fleet(self.scenario, num_envs, residual, weights, draw)
         self.single_observation_space, self.single_action_space = spaces_of()
         self.observation_space = batch_space(self.single_observation_space, num_envs)
         self.action_space = batch_space(self.single_action_space, num_envs)
@@ -111,7 +115,7 @@ class TrackVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
                     )
                 pick["member"] = int(chosen[i])
             slots.append(i)
-            members.append(reset_member(pick, rng, *self.members))
+            members.append(reset_member(pick, rng, *self.members, self.draws))
         obs, info = self.fleet.start(slots, members)
         out = np.zeros((n, obs.shape[1]))
         out[slots] = obs
@@ -137,7 +141,9 @@ class TrackVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
         live = np.flatnonzero(running)
         infos = _batched({key: v[live] for key, v in info.items()}, live, n)
         if again:
-            members = [reset_member(None, self._rng(i, None), *self.members) for i in again]
+            members = [
+                reset_member(None, self._rng(i, None), *self.members, self.draws) for i in again
+            ]
             r_obs, r_info = self.fleet.start(again, members)
             obs[again] = r_obs
             for key, v in r_info.items():
