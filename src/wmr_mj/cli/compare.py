@@ -10,6 +10,7 @@ tables) lives in :mod:`wmr_mj.experiments` and has no argparse.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import sys
 from pathlib import Path
 from typing import Any
@@ -25,6 +26,7 @@ from .common import (
     scenario_overrides,
     to_json,
 )
+from .pays import pays_request
 
 
 def _controllers(args: argparse.Namespace, suite: Any) -> list[str]:
@@ -72,7 +74,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
         require_matplotlib("--plot")
     suite = load_suite(args.suite, suites_path) if args.suite else None
     refs = list(args.scenarios) + (list(suite.scenarios) if suite else [])
-    family_refs = list(args.family or ())
+    family_refs = list(args.family or ()) + (list(suite.families) if suite else [])
     if not refs and not family_refs:
         raise InputError("compare: expected at least one SCENARIO, --family FILE or --suite NAME")
     controllers = _controllers(args, suite)
@@ -83,6 +85,8 @@ def cmd_compare(args: argparse.Namespace) -> int:
     }
     scenarios = [load_scenario(ref, overrides) for ref in refs]  # every input checked first
     families = [load_family(f, overrides) for f in family_refs]
+    if suite and suite.members is not None and args.members is None:
+        families = [dataclasses.replace(f, members=suite.members) for f in families]
     # A family's draw 0 stands for it where one scenario is needed (camera, live).
     nominal = scenarios + [f.draw(0).scenario for f in families]
     refs = refs + family_refs
@@ -101,8 +105,16 @@ def cmd_compare(args: argparse.Namespace) -> int:
         rrds = [("--rrd", rrd0.with_name(f"{rrd0.stem}_{n}{rrd0.suffix}")) for n in names]
     inputs = [resolve(ref)[0] for ref in refs[: len(scenarios)]] + [suites_path or suites_file()]
     inputs += [resolve_family(f)[0] for f in family_refs] + [resolve(b)[0] for b in bases]
+    pays = pays_request(args, families, controllers)
     report, json_path, plot, *_ = check_outputs(
-        [("--report", args.report), ("--json", args.json), ("--plot", args.plot), *rrds], inputs
+        [
+            ("--report", args.report),
+            ("--json", args.json),
+            ("--plot", args.plot),
+            *rrds,
+            *[("--plots", p) for p in (pays.paths if pays else ())],
+        ],
+        inputs,
     )
     rrd = Path(args.rrd) if args.rrd is not None else None
     from .watch import camera_request, live_options
@@ -133,7 +145,10 @@ def cmd_compare(args: argparse.Namespace) -> int:
                 if (name, c) in watchers:
                     watchers[(name, c)].finish(ms[0].run)
         paths = (report, json_path, plot, rrd)
-        return _outputs(suite, refs, runs, paths, camera, live, session, families)
+        code = _outputs(suite, refs, runs, paths, camera, live, session, families)
+        if pays is not None:
+            pays.write(runs)
+        return code
     finally:
         if session is not None:
             session.close()
@@ -283,6 +298,23 @@ def add_compare_parser(sub: Any) -> None:
         "one file per scenario",
     )
     p.add_argument("--plot", help="PNG of every member's error per controller (extra: plots)")
+    p.add_argument(
+        "--plots",
+        metavar="DIR",
+        help="with --family: each family's paired differences against --baseline binned "
+        "along every drawn key (FAMILY_along.png, FAMILY_pays.json; extra: plots)",
+    )
+    p.add_argument(
+        "--map",
+        metavar="KEY1,KEY2",
+        help="with --plots: a 2-D map of the paired difference over two drawn keys, bins whose "
+        "95 %% interval holds 0 marked (FAMILY_map_CONTROLLER.png)",
+    )
+    p.add_argument(
+        "--baseline",
+        metavar="NAME",
+        help="with --plots: the controller the others are paired against (default: uncompensated)",
+    )
     from .watch import add_watch_args
 
     add_watch_args(p, camera=True)

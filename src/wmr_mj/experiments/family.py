@@ -39,6 +39,7 @@ from typing import Any
 
 import numpy as np
 
+from ..config.schema import read_toml
 from ..errors import InputError
 from ..reference import make_reference
 from ..scenario import Scenario, load_scenario
@@ -331,24 +332,15 @@ def load_family(path_or_name: str | Path, overrides: Mapping[str, Any] | None = 
     Raises:
         InputError: the file is missing, not TOML, or fails a check (naming the key).
     """
-    import tomllib
-
     path, label = resolve(path_or_name)
-    try:
-        raw = tomllib.loads(path.read_text(encoding="utf-8"))
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(f"{label}: not valid TOML: {exc}") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"{label}: cannot read: {exc}") from None
+    raw = read_toml(path, label)
     return from_dict(raw, path, label, overrides)
 
 
 def describe_all() -> list[tuple[str, str]]:
     """``(name, description)`` of every bundled family."""
-    import tomllib
-
     out = []
     for name in bundled_names():
-        raw = tomllib.loads((bundled_dir() / f"{name}.toml").read_text(encoding="utf-8"))
+        raw = read_toml(bundled_dir() / f"{name}.toml", f"bundled:{name}")
         out.append((name, str(raw.get("description", ""))))
     return out

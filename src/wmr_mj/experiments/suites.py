@@ -123,8 +123,10 @@ class Suite:
     """A named set of scenarios, controllers, an ensemble design and expectations.
 
     Attributes:
-        members: members per scenario; None keeps each scenario's own.
+        members: members per scenario (draws per family); None keeps each one's own.
         ensemble: ``ensemble.KEY`` overrides applied to every scenario of the suite.
+        families: families (bundled names or paths) judged like the scenarios, on their
+            draws; an expectation names one as its ``scenario``.
     """
 
     name: str
@@ -134,6 +136,7 @@ class Suite:
     expectations: tuple[Expectation, ...]
     members: int | None = None
     ensemble: Mapping[str, Any] = field(default_factory=dict)
+    families: tuple[str, ...] = ()
 
     def overrides(self) -> dict[str, Any]:
         """The suite's ensemble design as dotted overrides of a scenario."""
@@ -198,6 +201,7 @@ class SuiteTable:
     Attributes:
         description: one line.
         scenarios: bundled names or paths.
+        families: bundled family names or paths.
         controllers: registered controller names.
         members: members per scenario (None: each scenario's own).
         ensemble: ``[ensemble]`` keys applied to every scenario.
@@ -206,6 +210,7 @@ class SuiteTable:
 
     description: str = ""
     scenarios: tuple[str, ...] = ()
+    families: tuple[str, ...] = ()
     controllers: tuple[str, ...] = DEFAULT_CONTROLLERS
     members: int | None = None
     ensemble: Any = None
@@ -231,10 +236,10 @@ def load_suite(name: str, path: Path | None = None) -> Suite:
     expectations = []
     for i, item in enumerate(t.expect):
         e = _expectation(item, f"{name}.expect[{i}]", file, t.controllers)
-        if e.scenario not in t.scenarios:
+        if e.scenario not in t.scenarios + t.families:
             raise InputError(
                 f"{file}: {name}.expect[{i}].scenario: {e.scenario!r} is not one of the "
-                "suite's scenarios"
+                "suite's scenarios or families"
             )
         expectations.append(e)
     return Suite(
@@ -245,6 +250,7 @@ def load_suite(name: str, path: Path | None = None) -> Suite:
         tuple(expectations),
         t.members,
         dict(design),
+        t.families,
     )
 
 
