@@ -41,6 +41,7 @@ nav:
   - Home: index.md
   - Getting started: getting-started.md
   - Scenarios: scenarios.md
+  - Scenario families: families.md
   - Controllers: controllers.md
   - Comparisons and statistics: comparisons.md
   - Sweeps: sweeps.md

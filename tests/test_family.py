@@ -268,3 +268,56 @@ def test_bad_family_arguments_are_one_line_exit_2(tmp_path, wmr_mj_exe, argv, wo
     assert proc.returncode == 2
     assert words in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
     assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize(
+    ("extra", "words"),
+    [
+        (["--plots", "p"], "--plots: draws a family's effects; add --family FILE"),
+        (["--family", "wet_eights", "--map", "a,b"], "--map: goes with --plots DIR"),
+        (
+            ["--family", "wet_eights", "--plots", "p", "--map", "terrain.mu,reference.v"],
+            "--map reference.v: not a key family wet_eights draws",
+        ),
+        (
+            ["--family", "wet_eights", "--plots", "p", "--baseline", "no_dob"],
+            "--baseline 'no_dob': expected one of the compared controllers",
+        ),
+    ],
+)
+def test_bad_plot_requests_are_refused_before_anything_runs(tmp_path, wmr_mj_exe, extra, words):
+    argv = [wmr_mj_exe, "compare", "dry_circle", "--controllers", "paper,uncompensated", *extra]
+    if "--family" in extra:
+        argv.remove("dry_circle")
+    proc = subprocess.run(argv, capture_output=True, text=True, cwd=tmp_path)
+    assert proc.returncode == 2, proc.stderr
+    assert words in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
+    assert not (tmp_path / "p").exists()
+
+
+@pytest.mark.slow
+def test_compare_family_plots_and_map_and_a_suite_of_a_family(tmp_path, wmr_mj_exe):
+    suites = tmp_path / "suites.toml"
+    suites.write_text(
+        '[fam]\nfamilies = ["wet_eights"]\ncontrollers = ["paper", "uncompensated"]\n'
+        "members = 4\n[[fam.expect]]\n"
+        'scenario = "wet_eights"\ncontroller = "paper"\nmetric = "diverged"\nrate_max = 0.0\n'
+        'why = "a short run on wet ground"\n',
+        encoding="utf-8",
+    )
+    proc = subprocess.run(
+        [wmr_mj_exe, "compare", "--suite", "fam", "--suites-file", str(suites),
+         "--set", "duration=1", "--set", "eval_window=[0,1]", "--json", "s.json",
+         "--plots", "p", "--map", "terrain.mu,reference.eight_period"],
+        capture_output=True, text=True, cwd=tmp_path,
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    assert "suite fam: 1 of 1 expectations met" in proc.stderr
+    data = json.loads((tmp_path / "s.json").read_text())
+    assert len(data["wet_eights"]["paper"]["members"]) == 4
+    pays = json.loads((tmp_path / "p" / "wet_eights_pays.json").read_text())
+    assert pays["baseline"] == "uncompensated"
+    assert set(pays["along"]["paper"]) == {"terrain.mu", "reference.eight_period"}
+    assert sum(c["n"] for row in pays["map"]["paper"]["cells"] for c in row) == 4
+    for name in ("wet_eights_along.png", "wet_eights_map_paper.png"):
+        assert (tmp_path / "p" / name).read_bytes()[:4] == b"\x89PNG"
