@@ -9,6 +9,7 @@ Public API::
     run.trace["x"], run.metrics["rms_position_error_m"]
     wmr_mj.write_recording("wet.rrd", [run])
     members = wmr_mj.ensemble(scenario, members=8)  # member 0 is the scenario itself
+    family = wmr_mj.load_family("wet_circles")  # family.draw(7).scenario: draw 7
     study = wmr_mj.tune(["wet_patch"], "paper_tc", trials=64, members=8)  # .json, .best_params
 
 The names are imported on first use (PEP 562), so ``import wmr_mj`` and the ``wmr-mj``
@@ -29,6 +30,7 @@ if TYPE_CHECKING:
     from .control.registry import controllers
     from .control.registry import register as register_controller
     from .experiments.ensemble import ensemble
+    from .experiments.family import Family, load_family
     from .experiments.tune import tune
     from .scenario import Scenario, load_scenario
     from .sim import CHANNELS, Run, simulate, simulate_batch
@@ -44,6 +46,8 @@ _LAZY = {
     "load_scenario": "scenario",
     "controllers": "control.registry",
     "ensemble": "experiments.ensemble",
+    "Family": "experiments.family",
+    "load_family": "experiments.family",
     "tune": "experiments.tune",
 }
 """Public name -> the module (under this package) that defines it."""
@@ -75,6 +79,7 @@ def write_recording(path: str, runs: list[Run]) -> None:
 
 __all__ = [
     "CHANNELS",
+    "Family",
     "InputError",
     "ParamError",
     "Run",
@@ -83,6 +88,7 @@ __all__ = [
     "WmrWarning",
     "controllers",
     "ensemble",
+    "load_family",
     "load_scenario",
     "register_controller",
     "simulate",
