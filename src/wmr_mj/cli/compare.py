@@ -89,8 +89,11 @@ def cmd_compare(args: argparse.Namespace) -> int:
         rrd0 = Path(args.rrd)
         rrds = [("--rrd", rrd0.with_name(f"{rrd0.stem}_{n}{rrd0.suffix}")) for n in names]
     inputs = [resolve(ref)[0] for ref in refs] + [suites_path or suites_file()]
+    bags = _bag_files(args.bag, names, controllers)
     report, json_path, plot, *_ = check_outputs(
-        [("--report", args.report), ("--json", args.json), ("--plot", args.plot), *rrds], inputs
+        [("--report", args.report), ("--json", args.json), ("--plot", args.plot), *rrds]
+        + [("--bag", p) for p in bags.values()],
+        inputs,
     )
     rrd = Path(args.rrd) if args.rrd is not None else None
     from .watch import camera_request, live_options
@@ -112,7 +115,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
                 engine=LocalEngine(args.workers),
                 chunk=args.chunk,
                 paths=rrd is not None,
-                keep_nominal=rrd is not None or live is not None or camera is not None,
+                keep_nominal=any(o is not None for o in (rrd, live, camera)) or bool(bags),
                 on_done=lambda done, total: bar(done / total),
                 watch=(lambda s, c: [watchers[(s.name, c)]]) if watchers else None,
             )
@@ -121,6 +124,11 @@ def cmd_compare(args: argparse.Namespace) -> int:
                 if (name, c) in watchers:
                     watchers[(name, c)].finish(ms[0].run)
         paths = (report, json_path, plot, rrd)
+        if bags:
+            from ..sim.bag import write_bag
+
+            for (name, c), path in bags.items():
+                write_bag(path, runs[name][c][0].run)
         return _outputs(suite, refs, runs, paths, camera, live, session)
     finally:
         if session is not None:
@@ -193,6 +201,22 @@ def _outputs(
     return EXIT_OK
 
 
+def _bag_files(folder: str | None, names: list[str], controllers: list[str]) -> dict[Any, Path]:
+    """``(scenario, controller)`` -> ``FOLDER/SCENARIO_CONTROLLER.mcap``, the nominal member's bag.
+
+    Raises:
+        InputError: the ros extra is missing or ``folder`` cannot be one.
+    """
+    if folder is None:
+        return {}
+    from ..sim.bag import require_ros
+    from .common import check_folder
+
+    require_ros("--bag")
+    out = check_folder("--bag", folder)
+    return {(n, c): out / f"{n}_{c}.mcap" for n in names for c in controllers}
+
+
 def _live(
     live: Any, scenarios: list[Any], controllers: list[str]
 ) -> tuple[Any, dict[tuple[str, str], Any]]:
@@ -262,6 +286,12 @@ def add_compare_parser(sub: Any) -> None:
         "one file per scenario",
     )
     p.add_argument("--plot", help="PNG of every member's error per controller (extra: plots)")
+    p.add_argument(
+        "--bag",
+        metavar="DIR",
+        help="a ROS 2 bag of each scenario's nominal member a controller: "
+        "DIR/SCENARIO_CONTROLLER.mcap (ros extra)",
+    )
     from .watch import add_watch_args
 
     add_watch_args(p, camera=True)

@@ -83,6 +83,29 @@ def check_folder(label: str, path: str | Path) -> Path:
     return Path(text)
 
 
+def check_bag(label: str, path: str | Path | None) -> Output:
+    """Check a ROS bag target (``--bag``): ``PATH.mcap``, or a rosbag2 folder ``PATH``.
+
+    Returns:
+        The ``(label, path)`` for :func:`check_outputs` of a ``.mcap`` file (checked there with
+        the other outputs); ``(label, None)`` for a folder (checked here) or no bag.
+
+    Raises:
+        InputError: another suffix, the ros extra missing, or a folder that cannot be a bag.
+    """
+    if path is None:
+        return (label, None)
+    from ..sim.bag import bag_kind, check_bag_folder, require_ros
+
+    kind = bag_kind(label, path)
+    require_ros(label)
+    if kind == "mcap":
+        return (label, path)
+    check_folder(label, path)
+    check_bag_folder(label, path)
+    return (label, None)
+
+
 def _check_file(label: str, text: str) -> Path:
     _check_text(label, text)
     if text.endswith(("/", os.sep)) or (os.altsep and text.endswith(os.altsep)):

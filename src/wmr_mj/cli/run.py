@@ -17,6 +17,7 @@ from .common import (
     scenario_overrides,
     to_json,
 )
+from .outputs import check_bag
 from .watch import Watching, add_watch_args, camera_request, live_options, watching
 
 SUMMARY = (
@@ -58,8 +59,14 @@ def cmd_run(args: argparse.Namespace) -> int:
         if metrics is None:
             metrics = out / f"{stem}.metrics.json"
     inputs = [resolve(args.scenario)[0]]  # a bundled file too: never write over the package
-    rrd_path, metrics_path, trace_path = check_outputs(
-        [(rrd_label, rrd), (metrics_label, metrics), ("--trace", args.trace)], inputs
+    rrd_path, metrics_path, trace_path, _ = check_outputs(
+        [
+            (rrd_label, rrd),
+            (metrics_label, metrics),
+            ("--trace", args.trace),
+            check_bag("--bag", args.bag),
+        ],
+        inputs,
     )
     if trace_path is not None:
         from ..sim.export import trace_format
@@ -83,19 +90,24 @@ def cmd_run(args: argparse.Namespace) -> int:
             from ..sim.export import write_trace
 
             write_trace(trace_path, run)
-        return _finish(scenario, name, run, (rrd_path, metrics_path, trace_path), watch)
+        if args.bag is not None:
+            from ..sim.bag import write_bag
+
+            write_bag(args.bag, run)
+        paths = (rrd_path, metrics_path, trace_path, args.bag)
+        return _finish(scenario, name, run, paths, watch)
 
 
 def _finish(
-    scenario: Any, name: str, run: Any, paths: tuple[Any, Any, Any], watch: Watching
+    scenario: Any, name: str, run: Any, paths: tuple[Any, Any, Any, Any], watch: Watching
 ) -> int:
     """Write the metrics, print the summary (and what watching cost); the exit code.
 
-    ``paths`` are the recording's, the metrics' and the trace's (None: not written).
+    ``paths`` are the recording's, the metrics', the trace's and the bag's (None: not written).
     """
     from ..atomic import write_text
 
-    rrd_path, metrics_path, trace_path = paths
+    rrd_path, metrics_path, trace_path, bag_path = paths
 
     write_text(
         metrics_path,
@@ -121,6 +133,8 @@ def _finish(
         print(f"  recording: {rrd_path}  (open with: rerun {rrd_path})")
     if trace_path is not None:
         print(f"  trace: {trace_path}")
+    if bag_path is not None:
+        print(f"  bag: {bag_path}  (ROS 2 messages; docs/ros.md)")
     watch.report(run)
     return EXIT_FAILED if run.diverged_reason else EXIT_OK
 
@@ -156,6 +170,11 @@ def add_run_parser(sub: Any) -> None:
         "--trace",
         metavar="PATH",
         help="also write the trace, a row a control period: PATH.parquet or PATH.csv",
+    )
+    run.add_argument(
+        "--bag",
+        metavar="PATH",
+        help="also write the run as a ROS 2 bag: PATH.mcap, or a rosbag2 folder PATH (ros extra)",
     )
     run.add_argument("--out", default="out", help="folder of default outputs (default: out)")
     add_watch_args(run, camera=True)
