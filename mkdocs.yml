@@ -47,6 +47,7 @@ nav:
   - Tuning: tuning.md
   - Watching a run: watching.md
   - Traces out: traces.md
+  - ROS 2 bags: ros.md
   - Output formats: formats.md
   - Gymnasium: gym.md
   - CLI reference: cli.md

@@ -92,7 +92,7 @@ def test_readme_wmr_mj_command_runs(command, tmp_path, monkeypatch):
         pytest.skip("needs a display (tests/test_viewer.py runs the viewer under Xvfb)")
     code = main(argv)
     assert code == 0, command
-    for flag in ("--rrd", "--report", "--json", "--out"):
+    for flag in ("--rrd", "--report", "--json", "--out", "--bag"):
         if flag in argv:
             target = Path(argv[argv.index(flag) + 1])
             written = target.exists() or any(tmp_path.glob(f"{target.stem}_*"))

@@ -9,12 +9,12 @@ time from 0 in nanoseconds.
 The trace holds the encoder rates the controller read, not the pose sensor's readings, so
 ``/odom`` is wheel odometry as a ROS diff-drive controller publishes it: the nominal robot's
 kinematics on the encoder rates, integrated (rectangle rule) from the true initial pose.
-Under slip it drifts from ``/ground_truth/odom``; that drift is the slip.
+Under slip and skid it drifts from ``/ground_truth/odom``, as a real robot's odometry does.
 
 Written with ``rosbags`` (the ``ros`` extra): its typestore ships the ROS 2 (Jazzy) message
-definitions and registers the project's own, its CDR serializer is about three times faster
-than ``mcap-ros2-support``'s dynamic encoder (about 9 against 80 us an Odometry message), and it
-writes rosbag2 folders with ``metadata.yaml`` as well as the MCAP file, zstd-compressed by
+definitions and registers the project's own; building and serializing an Odometry message
+takes about 26 us with it against about 80 us with ``mcap-ros2-support``'s dynamic encoder;
+and it writes rosbag2 folders with ``metadata.yaml`` as well as the MCAP file, zstd-compressed by
 chunk (an Odometry a period of a 20 s run: 0.28 MB against 7.7 MB uncompressed).
 """
 
