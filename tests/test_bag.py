@@ -148,6 +148,10 @@ def test_topics_frames_and_times_are_as_documented(bag, run):
     for _, m in topics["/tf"]:
         frames = [(tf.header.frame_id, tf.child_frame_id) for tf in m.transforms]
         assert frames == [(FRAME, CHILD), (FRAME, TRUE_CHILD)]
+    with AnyReader([bag]) as reader:  # written once, latched for ros2 bag play
+        qos = {c.topic: c.ext.offered_qos_profiles for c in reader.connections}
+    assert [q.durability.name for q in qos["/reference/path"]] == ["TRANSIENT_LOCAL"]
+    assert qos["/odom"] == []
     ((ns, path),) = topics["/reference/path"]
     assert ns == 0 and path.header.frame_id == FRAME and len(path.poses) == PERIODS
     assert [p.pose.position.x for p in path.poses] == run.trace["x_r"].tolist()

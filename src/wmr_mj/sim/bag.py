@@ -307,6 +307,24 @@ def _path_message(run: Run, m: _Messages) -> Any:
     return m.T["nav_msgs/msg/Path"](header=h, poses=poses)
 
 
+def _latched() -> Any:
+    """QoS of a topic written once: transient local, so ``ros2 bag play`` latches it."""
+    from rosbags.interfaces import (
+        Qos,
+        QosDurability,
+        QosHistory,
+        QosLiveliness,
+        QosReliability,
+        QosTime,
+    )
+
+    never = QosTime(0, 0)  # no deadline, lifespan or lease: the rmw's defaults
+    return Qos(
+        QosHistory.KEEP_LAST, 1, QosReliability.RELIABLE, QosDurability.TRANSIENT_LOCAL,
+        never, never, QosLiveliness.AUTOMATIC, never, False,
+    )  # fmt: skip
+
+
 def _write_folder(folder: Path, run: Run) -> None:
     """Write ``run`` as a new rosbag2 folder (MCAP storage, zstd chunks) at ``folder``."""
     from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin, Writer
@@ -324,7 +342,11 @@ def _write_folder(folder: Path, run: Run) -> None:
         writer.set_custom_data(f"wmr_mj.{key}", value)
     serialize = store.serialize_cdr
     with writer:
-        conns = {t: writer.add_connection(t, kind, typestore=store) for t, kind in TOPICS.items()}
+        once = {"/reference/path": [_latched()]}
+        conns = {
+            t: writer.add_connection(t, kind, typestore=store, offered_qos_profiles=once.get(t, ()))
+            for t, kind in TOPICS.items()
+        }
         writer.write(
             conns["/reference/path"], 0, serialize(_path_message(run, m), TOPICS["/reference/path"])
         )
