@@ -17,7 +17,7 @@ from wmr_mj.sim import CHANNELS, simulate
 rosbags = pytest.importorskip("rosbags")
 from rosbags.highlevel import AnyReader  # noqa: E402
 
-from wmr_mj.sim.bag import TOPICS, WHEELS, wheel_odometry  # noqa: E402
+from wmr_mj.sim.ros_messages import TOPICS, WHEELS, wheel_odometry  # noqa: E402
 
 FRAME, CHILD, TRUE_CHILD = "odom", "base_link", "ground_truth/base_link"  # as docs/ros.md says
 
@@ -280,7 +280,7 @@ def test_compare_writes_a_bag_a_scenario_and_controller(tmp_path, capsys, short)
 
 
 def test_the_docs_page_lists_every_topic_and_message_definition():
-    from wmr_mj.sim.bag import MSG_DEFS
+    from wmr_mj.sim.ros_messages import MSG_DEFS
 
     page = (Path(__file__).resolve().parents[1] / "docs" / "ros.md").read_text(encoding="utf-8")
     rows = dict(re.findall(r"^\| `(/[\w/]+)` \| `([\w/]+)` \|", page, flags=re.M))
