@@ -226,6 +226,14 @@ def test_a_bad_bag_path_is_one_line_exit_2_before_the_run(tmp_path, capsys, bag,
     assert [p.name for p in (tmp_path / "adir").iterdir()] == ["notes.txt"]
 
 
+def test_a_bag_folder_may_not_hold_the_other_outputs(tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert main(["run", "dry_circle", *QUICK, "--bag", "out"]) == 2  # --out's default: out
+    err = capsys.readouterr().err
+    assert "--bag out: would hold the file of --rrd (default under --out)" in err
+    assert err.count("\n") == 1 and not list(tmp_path.iterdir())
+
+
 def test_without_the_ros_extra_the_error_is_one_line_naming_it(tmp_path, capsys, monkeypatch):
     for name in [m for m in sys.modules if m == "rosbags" or m.startswith("rosbags.")]:
         monkeypatch.delitem(sys.modules, name)
@@ -239,6 +247,18 @@ def test_without_the_ros_extra_the_error_is_one_line_naming_it(tmp_path, capsys,
     assert not list(tmp_path.iterdir())
     assert main(["compare", "dry_circle", *QUICK, "--bag", str(tmp_path / "bags")]) == 2
     assert "--bag: needs rosbags; install the ros extra" in capsys.readouterr().err
+
+
+def test_write_bag_never_replaces_a_folder_that_is_not_a_bag(tmp_path, run):
+    from wmr_mj.errors import InputError
+    from wmr_mj.sim.bag import write_bag
+
+    (tmp_path / "mine").mkdir()
+    (tmp_path / "mine" / "notes.txt").write_text("mine")
+    with pytest.raises(InputError, match="mine: a folder that is not a rosbag2 bag"):
+        write_bag(tmp_path / "mine", run)
+    assert [p.name for p in (tmp_path / "mine").iterdir()] == ["notes.txt"]
+    assert [p.name for p in tmp_path.iterdir()] == ["mine"]
 
 
 def test_a_failed_write_leaves_the_old_bag_and_no_temporary(tmp_path, monkeypatch, run):

@@ -83,8 +83,11 @@ def check_folder(label: str, path: str | Path) -> Path:
     return Path(text)
 
 
-def check_bag(label: str, path: str | Path | None) -> Output:
+def check_bag(label: str, path: str | Path | None, others: Sequence[Output] = ()) -> Output:
     """Check a ROS bag target (``--bag``): ``PATH.mcap``, or a rosbag2 folder ``PATH``.
+
+    A folder is the bag's alone (it is replaced as a whole): none of ``others``, the
+    command's other outputs, may lie inside it.
 
     Returns:
         The ``(label, path)`` for :func:`check_outputs` of a ``.mcap`` file (checked there with
@@ -103,6 +106,13 @@ def check_bag(label: str, path: str | Path | None) -> Output:
         return (label, path)
     check_folder(label, path)
     check_bag_folder(label, path)
+    folder = resolved(path)
+    for other_label, other in others:
+        if other is not None and folder in resolved(other).parents:
+            raise InputError(
+                f"{label} {os.fspath(path)}: would hold the file of {other_label}; "
+                "expected a folder of the bag alone"
+            )
     return (label, None)
 
 

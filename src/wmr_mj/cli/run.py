@@ -59,14 +59,9 @@ def cmd_run(args: argparse.Namespace) -> int:
         if metrics is None:
             metrics = out / f"{stem}.metrics.json"
     inputs = [resolve(args.scenario)[0]]  # a bundled file too: never write over the package
+    outputs = [(rrd_label, rrd), (metrics_label, metrics), ("--trace", args.trace)]
     rrd_path, metrics_path, trace_path, _ = check_outputs(
-        [
-            (rrd_label, rrd),
-            (metrics_label, metrics),
-            ("--trace", args.trace),
-            check_bag("--bag", args.bag),
-        ],
-        inputs,
+        [*outputs, check_bag("--bag", args.bag, outputs)], inputs
     )
     if trace_path is not None:
         from ..sim.export import trace_format

@@ -128,14 +128,17 @@ def write_bag(path: str | Path, run: Run) -> None:
     """Write ``run`` to ``path`` atomically: a ``.mcap`` file, or a rosbag2 folder.
 
     A folder is built beside its target and renamed into place (an older bag there is
-    replaced); a file goes through :func:`wmr_mj.atomic.atomic_path`.
+    replaced, anything else refused); a file goes through :func:`wmr_mj.atomic.atomic_path`.
 
     Raises:
-        InputError: a suffix other than ``.mcap``; ``rosbags`` missing.
+        InputError: a suffix other than ``.mcap``, a folder with more than a bag in it;
+            ``rosbags`` missing.
         OutputError: the bag cannot be written.
     """
     kind = bag_kind("bag", path)
     require_ros("bag")
+    if kind == "folder":
+        check_bag_folder("bag", path)
     final = resolved(path)
     try:
         final.parent.mkdir(parents=True, exist_ok=True)
