@@ -287,6 +287,7 @@ def test_compare_writes_a_bag_a_scenario_and_controller(tmp_path, capsys, short)
     argv = ["compare", "dry_circle", "split_mu", "--controllers", "paper,uncompensated"]
     argv += ["--members", "2", *QUICK, "--workers", "1", "--bag", str(tmp_path / "bags")]
     assert main(argv) == 0
+    assert f"bags: 4 in {tmp_path / 'bags'} (SCENARIO_CONTROLLER.mcap)" in capsys.readouterr().err
     names = sorted(p.name for p in (tmp_path / "bags").iterdir())
     assert names == [
         "dry_circle_paper.mcap",

@@ -129,6 +129,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
             for (name, c), path in bags.items():
                 write_bag(path, runs[name][c][0].run)
+            print(f"bags: {len(bags)} in {args.bag} (SCENARIO_CONTROLLER.mcap)", file=sys.stderr)
         return _outputs(suite, refs, runs, paths, camera, live, session)
     finally:
         if session is not None:
