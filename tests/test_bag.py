@@ -17,7 +17,12 @@ from wmr_mj.sim import CHANNELS, simulate
 rosbags = pytest.importorskip("rosbags")
 from rosbags.highlevel import AnyReader  # noqa: E402
 
-from wmr_mj.sim.ros_messages import TOPICS, WHEELS, wheel_odometry  # noqa: E402
+from wmr_mj.sim.ros_messages import (  # noqa: E402
+    TOPICS,
+    WHEELS,
+    measured_pose,
+    wheel_odometry,
+)
 
 FRAME, CHILD, TRUE_CHILD = "odom", "base_link", "ground_truth/base_link"  # as docs/ros.md says
 
@@ -27,14 +32,15 @@ PERIODS = 50  # 0.1 s at 2 ms
 
 @pytest.fixture(scope="module")
 def run(short):
-    # wet_patch under paper: slip estimates, observer and adaptive internals all non-NaN.
-    return simulate(short("wet_patch", 0.1), "paper")
+    # noisy_circle under paper: noisy pose readings (so /odom is not the truth), slip
+    # estimates, observer and adaptive internals all non-NaN.
+    return simulate(short("noisy_circle", 0.1), "paper")
 
 
 @pytest.fixture(scope="module")
 def bag(run, tmp_path_factory):
-    path = tmp_path_factory.mktemp("bag") / "wet.mcap"
-    argv = ["run", "wet_patch", "--controller", "paper", *QUICK, "--no-rrd"]
+    path = tmp_path_factory.mktemp("bag") / "noisy.mcap"
+    argv = ["run", "noisy_circle", "--controller", "paper", *QUICK, "--no-rrd"]
     assert main([*argv, "--out", str(path.parent), "--bag", str(path)]) == 0
     return path
 
@@ -143,7 +149,7 @@ def test_topics_frames_and_times_are_as_documented(bag, run):
         for ns, m in msgs:
             if hasattr(m, "header"):
                 assert m.header.stamp.sec * 10**9 + m.header.stamp.nanosec == ns, topic
-    for topic in ("/odom", "/ground_truth/odom"):
+    for topic in ("/odom", "/wheel_odom", "/ground_truth/odom"):
         assert {(m.header.frame_id, m.child_frame_id) for _, m in topics[topic]} == {(FRAME, CHILD)}
     for _, m in topics["/tf"]:
         frames = [(tf.header.frame_id, tf.child_frame_id) for tf in m.transforms]
@@ -155,15 +161,50 @@ def test_topics_frames_and_times_are_as_documented(bag, run):
     ((ns, path),) = topics["/reference/path"]
     assert ns == 0 and path.header.frame_id == FRAME and len(path.poses) == PERIODS
     assert [p.pose.position.x for p in path.poses] == run.trace["x_r"].tolist()
-    # /odom and the measured transform are the encoder rates' odometry; the true one the truth
-    odo = wheel_odometry(run)
-    assert [m.pose.pose.position.x for _, m in topics["/odom"]] == odo["x"].tolist()
-    assert [m.twist.twist.angular.z for _, m in topics["/odom"]] == odo["omega"].tolist()
-    assert [m.transforms[0].transform.translation.y for _, m in topics["/tf"]] == odo["y"].tolist()
-    assert [m.transforms[1].transform.translation.y for _, m in topics["/tf"]] == run.trace[
-        "y"
-    ].tolist()
+    # /odom and the measured transform: what the controller read; /wheel_odom the encoders'
+    seen, odo = measured_pose(run), wheel_odometry(run)
+    assert np.abs(seen["y"] - run.trace["y"]).max() > 1e-3  # noisy: not the truth
+    assert [m.pose.pose.position.x for _, m in topics["/odom"]] == seen["x"].tolist()
+    assert [m.twist.twist.linear.y for _, m in topics["/odom"]] == seen["skid"].tolist()
+    assert [m.twist.twist.angular.z for _, m in topics["/odom"]] == seen["yaw_rate"].tolist()
+    assert [m.transforms[0].transform.translation.y for _, m in topics["/tf"]] == seen["y"].tolist()
+    true_y = [m.transforms[1].transform.translation.y for _, m in topics["/tf"]]
+    assert true_y == run.trace["y"].tolist()
+    assert [m.pose.pose.position.x for _, m in topics["/wheel_odom"]] == odo["x"].tolist()
+    assert [m.twist.twist.angular.z for _, m in topics["/wheel_odom"]] == odo["omega"].tolist()
     assert [m.position[1] for _, m in topics["/joint_states"]] == odo["phi_R"].tolist()
+
+
+SEEN = [("noisy_circle", 0), ("noisy_circle", 2), ("wet_patch", 1)]
+
+
+@pytest.mark.parametrize(("name", "member"), SEEN)
+def test_odom_is_what_the_controller_read(short, name, member):
+    from wmr_mj.experiments.ensemble import member as draw
+    from wmr_mj.sim.closed_loop import ClosedLoop
+
+    scenario = draw(short(name, 0.3), member)
+    loop, read = ClosedLoop([scenario], ["paper"]), []
+    while loop.k < loop.periods:  # ClosedLoop.period, keeping each period's measurement
+        meas, ref = loop.read()
+        read.append(meas)
+        tau_L, tau_R, internals = loop.control(meas, ref)
+        if not loop.step(tau_L, tau_R, meas, ref, internals):
+            break
+    (trace,), _ = loop.results()
+    run = simulate(scenario, "paper")
+    assert all(np.array_equal(run.trace[c], trace[c], equal_nan=True) for c in CHANNELS)
+    seen = measured_pose(run)
+    for key in ("x", "y", "theta", "yaw_rate"):  # the readings themselves, bit for bit
+        assert seen[key].tolist() == [getattr(m, key) for m in read], key
+    th = seen["theta"]
+    xdot = np.array([m.xdot for m in read])
+    ydot = np.array([m.ydot for m in read])
+    v, skid = xdot * np.cos(th) + ydot * np.sin(th), -xdot * np.sin(th) + ydot * np.cos(th)
+    assert np.abs(seen["v"] - v).max() < 1e-12 and np.abs(seen["skid"] - skid).max() < 1e-12
+    noisy = not scenario.sensors.ideal
+    assert noisy == (name == "noisy_circle")
+    assert (np.abs(seen["x"] - run.trace["x"]).max() > 1e-4) == noisy  # the noise is there
 
 
 def test_wheel_odometry_integrates_the_encoder_rates(short):
@@ -186,18 +227,19 @@ def test_wheel_odometry_integrates_the_encoder_rates(short):
 
 
 def test_a_rosbag2_folder_has_metadata_and_replaces_an_older_bag(tmp_path, run, capsys):
-    folder = tmp_path / "wet_bag"
-    argv = ["run", "wet_patch", "--controller", "paper", *QUICK, "--no-rrd", "--out", str(tmp_path)]
+    folder = tmp_path / "the_bag"
+    argv = ["run", "noisy_circle", "--controller", "paper", *QUICK, "--no-rrd"]
+    argv += ["--out", str(tmp_path)]
     for _ in range(2):  # the second run replaces the first bag
         assert main([*argv, "--bag", str(folder)]) == 0
     assert f"bag: {folder}" in capsys.readouterr().out
-    assert sorted(p.name for p in folder.iterdir()) == ["metadata.yaml", "wet_bag.mcap"]
-    assert "message_count: 451" in (folder / "metadata.yaml").read_text()  # 9 * 50 + the path
+    assert sorted(p.name for p in folder.iterdir()) == ["metadata.yaml", "the_bag.mcap"]
+    assert "message_count: 501" in (folder / "metadata.yaml").read_text()  # 10 * 50 + the path
     _assert_trace(_channels(_rosbags_messages(folder)), run.trace)
-    _assert_trace(_channels(_mcap_messages(folder / "wet_bag.mcap")), run.trace)
+    _assert_trace(_channels(_mcap_messages(folder / "the_bag.mcap")), run.trace)
     assert sorted(p.name for p in tmp_path.iterdir()) == [
-        "wet_bag",
-        "wet_patch_paper.metrics.json",
+        "noisy_circle_paper.metrics.json",
+        "the_bag",
     ]  # no temporary left
 
 

@@ -5,11 +5,12 @@ period's messages from the trace, :func:`path_message` the reference path (docs/
 Messages are instances of the ``rosbags`` typestore's classes (:func:`typestore`), ready for
 its CDR serializer; :mod:`wmr_mj.sim.bag` writes them.
 
-The trace holds the encoder rates the controller read, not the pose sensor's readings, so
-``/odom`` is wheel odometry as a ROS diff-drive controller publishes it
-(:func:`wheel_odometry`): the nominal robot's kinematics on the encoder rates, integrated
-(rectangle rule) from the true initial pose. Under slip and skid it drifts from
-``/ground_truth/odom``, as a real robot's odometry does.
+``/odom`` is the pose and velocity the controller read (:func:`measured_pose`): the trace
+keeps the truth, and the pose sensor's readings are its noise, hold and latency applied to
+that truth, replayed here with the run's own seeded sensor model. ``/wheel_odom`` is wheel
+odometry as a ROS diff-drive controller publishes it (:func:`wheel_odometry`): the nominal
+robot's kinematics on the encoder rates, integrated (rectangle rule) from the true initial
+pose; under slip and skid it drifts from ``/ground_truth/odom``, as a real robot's does.
 """
 
 from __future__ import annotations
@@ -67,6 +68,7 @@ float64 inertia_estimate      # the adaptive law's yaw inertia, kg m^2
 
 TOPICS: dict[str, str] = {
     "/odom": "nav_msgs/msg/Odometry",
+    "/wheel_odom": "nav_msgs/msg/Odometry",
     "/ground_truth/odom": "nav_msgs/msg/Odometry",
     "/joint_states": "sensor_msgs/msg/JointState",
     "/tf": "tf2_msgs/msg/TFMessage",
@@ -114,6 +116,42 @@ def wheel_odometry(run: Run) -> dict[str, np.ndarray]:
     y = tr["y"][0] + _integrate(v * np.sin(theta), dt)
     phi_L, phi_R = _integrate(psi_L, dt), _integrate(psi_R, dt)
     return {"x": x, "y": y, "theta": theta, "v": v, "omega": omega, "phi_L": phi_L, "phi_R": phi_R}
+
+
+def measured_pose(run: Run) -> dict[str, np.ndarray]:
+    """The pose sensor's readings the controller read, replayed over the run's true motion.
+
+    The plant's ideal reading is the true pose and world velocity; :class:`wmr_mj.sensors.
+    Sensors` (the run's options and seed, read once a period from the first, as the loop
+    does) adds its noise, hold and latency. The encoders are the trace's own ``psi_*``.
+
+    Returns:
+        ``x``, ``y`` (m), ``theta`` (rad), the velocity in the body frame ``v`` (forward)
+        and ``skid`` (leftward) (m/s) and the gyro's ``yaw_rate`` (rad/s), arrays of the
+        trace's length.
+    """
+    from ..sensors import Sensors
+    from ..types import BatchMeasurement
+
+    tr, sc = run.trace, run.scenario
+    theta = tr["theta"]
+    c, s = np.cos(theta), np.sin(theta)
+    xdot, ydot = tr["v"] * c - tr["skid_u"] * s, tr["v"] * s + tr["skid_u"] * c
+    cols = [tr["x"], tr["y"], theta, xdot, ydot, tr["omega"]]
+    if not sc.sensors.ideal:
+        sensors, none = Sensors([sc.sensors], sc.plant.control_dt, [sc.seed]), np.zeros(1)
+        read = []
+        for k, t in enumerate(tr["t"].tolist()):
+            x, y, th, xdot, ydot, yaw_rate = (col[k : k + 1] for col in cols)
+            # the encoders' part is not replayed (the trace has their readings): zeros
+            ideal = BatchMeasurement(t, x, y, th, xdot, ydot, yaw_rate, none, none, none, none)
+            m = sensors.read(ideal)
+            read.append((m.x[0], m.y[0], m.theta[0], m.xdot[0], m.ydot[0], m.yaw_rate[0]))
+        cols = list(np.array(read, dtype=np.float64).reshape(-1, 6).T)
+    x, y, th, xdot, ydot, yaw_rate = cols
+    c, s = np.cos(th), np.sin(th)
+    v, skid = xdot * c + ydot * s, -xdot * s + ydot * c
+    return {"x": x, "y": y, "theta": th, "v": v, "skid": skid, "yaw_rate": yaw_rate}
 
 
 class Messages:
@@ -176,20 +214,28 @@ def period_messages(run: Run, m: Messages) -> Callable[[int], dict[str, Any]]:
     T = m.T
     tr = {c: a.tolist() for c, a in run.trace.items()}  # floats: 10x faster to index
     odo = {c: a.tolist() for c, a in wheel_odometry(run).items()}
+    seen = {c: a.tolist() for c, a in measured_pose(run).items()}
     f64 = np.float64
     names = list(WHEELS)
 
     def messages(k: int) -> dict[str, Any]:
         ns = round(tr["t"][k] * 1e9)
         h = m.header(ns)
-        odom_pose = m.pose(odo["x"][k], odo["y"][k], odo["theta"][k])
+        seen_pose = m.pose(seen["x"][k], seen["y"][k], seen["theta"][k])
         true_pose = m.pose(tr["x"][k], tr["y"][k], tr["theta"][k])
 
         def pair(c: str) -> np.ndarray:
             return np.array([tr[c + "_L"][k], tr[c + "_R"][k]], f64)
 
         return {
-            "/odom": m.odometry(h, odom_pose, m.twist(odo["v"][k], 0.0, odo["omega"][k])),
+            "/odom": m.odometry(
+                h, seen_pose, m.twist(seen["v"][k], seen["skid"][k], seen["yaw_rate"][k])
+            ),
+            "/wheel_odom": m.odometry(
+                h,
+                m.pose(odo["x"][k], odo["y"][k], odo["theta"][k]),
+                m.twist(odo["v"][k], 0.0, odo["omega"][k]),
+            ),
             "/ground_truth/odom": m.odometry(
                 h, true_pose, m.twist(tr["v"][k], tr["skid_u"][k], tr["omega"][k])
             ),
@@ -201,7 +247,7 @@ def period_messages(run: Run, m: Messages) -> Callable[[int], dict[str, Any]]:
                 effort=pair("tau"),
             ),
             "/tf": T["tf2_msgs/msg/TFMessage"](
-                transforms=[m.transform(h, CHILD, odom_pose), m.transform(h, TRUE_CHILD, true_pose)]
+                transforms=[m.transform(h, CHILD, seen_pose), m.transform(h, TRUE_CHILD, true_pose)]
             ),
             "/reference/pose": T["geometry_msgs/msg/PoseStamped"](
                 header=h, pose=m.pose(tr["x_r"][k], tr["y_r"][k], tr["theta_r"][k])
