@@ -325,6 +325,7 @@ def test_a_failed_write_leaves_the_old_bag_and_no_temporary(tmp_path, monkeypatc
     assert [p.name for p in tmp_path.iterdir()] == ["b.mcap"]
 
 
+@pytest.mark.slow  # four ensembles in worker processes
 def test_compare_writes_a_bag_a_scenario_and_controller(tmp_path, capsys, short):
     argv = ["compare", "dry_circle", "split_mu", "--controllers", "paper,uncompensated"]
     argv += ["--members", "2", *QUICK, "--workers", "1", "--bag", str(tmp_path / "bags")]
