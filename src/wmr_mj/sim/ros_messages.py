@@ -121,9 +121,10 @@ def wheel_odometry(run: Run) -> dict[str, np.ndarray]:
 def measured_pose(run: Run) -> dict[str, np.ndarray]:
     """The pose sensor's readings the controller read, replayed over the run's true motion.
 
-    The plant's ideal reading is the true pose and world velocity; :class:`wmr_mj.sensors.
-    Sensors` (the run's options and seed, read once a period from the first, as the loop
-    does) adds its noise, hold and latency. The encoders are the trace's own ``psi_*``.
+    The plant's ideal reading is the true pose and world velocity;
+    :class:`wmr_mj.sensors.Sensors` (the run's options and seed, read once a period from the
+    first, as the loop does) adds its noise, hold and latency. The encoders are the trace's
+    own ``psi_*``.
 
     Returns:
         ``x``, ``y`` (m), ``theta`` (rad), the velocity in the body frame ``v`` (forward)
