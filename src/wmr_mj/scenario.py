@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import math
 import os
-import tomllib
 import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -33,6 +32,7 @@ from typing import Any
 from .config.checks import check_scenario
 from .config.ensemble import EnsembleParams
 from .config.schema import apply_overrides, convert, parse_set, plain, to_dataclass
+from .config.tomlfile import read_toml
 from .control import registry
 from .errors import InputError, WmrWarning
 from .plants.terrain import Terrain
@@ -367,12 +367,7 @@ def load_scenario(path_or_name: str | Path, overrides: Mapping[str, Any] | None 
             f'{{"terrain.mu": 0.3}}, got {type(overrides).__name__} {overrides!r}'
         )
     path, label = resolve(path_or_name)
-    try:
-        raw = tomllib.loads(path.read_text(encoding="utf-8"))
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(f"{label}: not valid TOML: {exc}") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"{label}: cannot read: {exc}") from None
+    raw = read_toml(path, label)
     return from_dict(raw, label, overrides)
 
 
@@ -381,6 +376,6 @@ def describe_all() -> list[tuple[str, str]]:
     out = []
     for name in bundled_names():
         path = bundled_dir() / f"{name}.toml"
-        raw = tomllib.loads(path.read_text(encoding="utf-8"))
+        raw = read_toml(path, name)
         out.append((name, str(raw.get("description", ""))))
     return out

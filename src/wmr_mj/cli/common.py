@@ -142,15 +142,9 @@ def params_overlay(path: str) -> dict[str, Any]:
     Raises:
         InputError: the file cannot be read or is not TOML (naming the file).
     """
-    import tomllib
+    from ..config.tomlfile import read_toml
 
-    try:
-        with open(path, "rb") as f:
-            raw = tomllib.load(f)
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(f"--params {path}: not valid TOML: {exc}") from None
-    except OSError as exc:
-        raise InputError(f"--params {path}: cannot read: {exc.strerror or exc}") from None
+    raw = read_toml(path, f"--params {path}")
     out: dict[str, Any] = {}
     _flatten(raw, "", out)
     return out

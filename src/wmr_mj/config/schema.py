@@ -15,7 +15,6 @@ import tomllib
 import types
 import typing
 from collections.abc import Mapping
-from pathlib import Path
 from typing import Any
 
 from ..errors import InputError, ParamError
@@ -33,29 +32,6 @@ UNBOUNDED = frozenset({"seed"})
 
 _BARE = re.compile(r"^[A-Za-z_][A-Za-z0-9_\-]*$")
 _KEY = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)*$")
-
-
-def read_toml(path: Path, label: str | None = None) -> dict[str, Any]:
-    """The TOML tree of the file ``path``, for a file named ``label`` (default: the path).
-
-    Raises:
-        InputError: one line naming the file, when it cannot be read (missing, a folder,
-            unreadable), is not UTF-8 text (binary data) or is not valid TOML.
-    """
-    label = str(path) if label is None else label
-    try:
-        text = path.read_text(encoding="utf-8")
-    except UnicodeDecodeError as exc:
-        raise InputError(
-            f"{label}: cannot read: expected UTF-8 text (a TOML file), got bytes that are not "
-            f"(byte {exc.start}: {exc.object[exc.start : exc.start + 1]!r})"
-        ) from None
-    except OSError as exc:
-        raise InputError(f"{label}: cannot read: {exc.strerror or exc}") from None
-    try:
-        return tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(f"{label}: not valid TOML: {exc}") from None
 
 
 def parse_set(text: str) -> tuple[str, Any]:

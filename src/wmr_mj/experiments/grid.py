@@ -12,11 +12,11 @@ from __future__ import annotations
 import copy
 import itertools
 import re
-import tomllib
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
+from ..config.tomlfile import read_toml
 from ..errors import ArgumentError, InputError, WmrError
 from ..scenario import Scenario, apply_overrides, load_scenario, parse_set, resolve
 
@@ -185,10 +185,7 @@ def point_overrides(
         out.update(point)
         return out
     path, label = resolve(scenario)
-    try:
-        tree = tomllib.loads(path.read_text(encoding="utf-8"))
-    except (tomllib.TOMLDecodeError, OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"{label}: cannot read as TOML: {exc}") from None
+    tree = read_toml(path, label)
     apply_overrides(tree, base, label)
     lists: list[str] = []
     for key, value in point.items():
@@ -213,6 +210,7 @@ def validate(
     Raises:
         InputError: ``grid point KEY=V, ...: <the loader's message>`` for the first bad point.
     """
+    read_toml(*resolve(scenario))  # a file that is not TOML is no point's fault
     out = []
     for point in grid:
         try:

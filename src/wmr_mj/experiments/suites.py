@@ -28,7 +28,7 @@ from pathlib import Path
 from typing import Any
 
 from ..config.ensemble import EnsembleParams
-from ..config.schema import read_toml
+from ..config.tomlfile import read_toml
 from ..errors import InputError
 from ..metrics import METRIC_NAMES
 from ..scenario import to_dataclass
