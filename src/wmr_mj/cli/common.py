@@ -27,9 +27,15 @@ from typing import Any, NoReturn, TextIO
 
 from ..errors import ArgumentError, InputError, WmrError, WmrWarning
 from .outputs import check_folder, check_outputs
+from .signals import (
+    EXIT_INTERRUPTED,
+    EXIT_TERMINATED,
+    Signals,
+    Terminated,
+    signal_code,
+)
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_BUG = 0, 1, 2, 3
-EXIT_INTERRUPTED, EXIT_TERMINATED = 130, 143
 TTY_DELAY, LOG_DELAY = 2.0, 60.0
 """Seconds of work before a progress bar shows on a terminal, and elsewhere (a CI log)."""
 TTY_REFRESH = 0.5
@@ -210,14 +216,6 @@ def progress(label: str) -> Iterator[Callable[[float], None]]:
         bar.close()
 
 
-class Terminated(BaseException):
-    """Raised in the main thread when SIGTERM arrives, so cleanups run as on Ctrl-C."""
-
-
-def _on_sigterm(signum: int, frame: Any) -> None:
-    raise Terminated
-
-
 class _Stdout:
     """stdout that swallows write errors (a closed pipe, a full disk) and remembers the first.
 
@@ -285,24 +283,6 @@ def _show_warning(default: Callable[..., None], message: Any, category: type, *r
         default(message, category, *rest)
 
 
-def _signal_code(exc: BaseException) -> int | None:
-    """130 or 143 if a signal caused ``exc``, else None.
-
-    A signal that lands in the initialisation of a C extension (MuJoCo's, during its
-    import) comes back as ``ImportError: initialization failed`` raised from it.
-    """
-    seen: set[int] = set()
-    cause: BaseException | None = exc
-    while cause is not None and id(cause) not in seen:
-        seen.add(id(cause))
-        if isinstance(cause, KeyboardInterrupt):
-            return EXIT_INTERRUPTED
-        if isinstance(cause, Terminated):
-            return EXIT_TERMINATED
-        cause = cause.__cause__ or cause.__context__
-    return None
-
-
 def run_guarded(body: Callable[[], int]) -> int:
     """Run ``body`` (a parsed command) and map what it raises onto the exit codes.
 
@@ -313,17 +293,19 @@ def run_guarded(body: Callable[[], int]) -> int:
     """
     from ..atomic import remove_temporaries
 
+    signals = Signals()
     main_thread = threading.current_thread() is threading.main_thread()
     if main_thread:
         # A signal the parent ignores stays ignored (a background job of a script, nohup).
         old_term, old_int = signal.getsignal(signal.SIGTERM), signal.getsignal(signal.SIGINT)
         if old_term is not signal.SIG_IGN:
-            signal.signal(signal.SIGTERM, _on_sigterm)
+            signal.signal(signal.SIGTERM, signals.handle)
         if old_int is not signal.SIG_IGN:
-            signal.signal(signal.SIGINT, signal.default_int_handler)
+            signal.signal(signal.SIGINT, signals.handle)
     stream = sys.stdout
     guard = _Stdout(stream)
     sys.stdout = guard  # type: ignore[assignment]
+    signals.install()  # until what the except clauses free is freed
     try:
         try:
             with warnings.catch_warnings():
@@ -343,7 +325,7 @@ def run_guarded(body: Callable[[], int]) -> int:
     except SystemExit as exc:  # argparse's --help
         code = exc.code if isinstance(exc.code, int) else EXIT_BAD_INPUT
     except Exception as exc:
-        by_signal = _signal_code(exc)
+        by_signal = signal_code(exc)
         if by_signal is None:
             _report_bug(exc)
         code = EXIT_BUG if by_signal is None else by_signal
@@ -352,11 +334,13 @@ def run_guarded(body: Callable[[], int]) -> int:
             # A second signal during the cleanup must not cut it short.
             signal.signal(signal.SIGINT, signal.SIG_IGN)
             signal.signal(signal.SIGTERM, signal.SIG_IGN)
-            remove_temporaries()
+        signals.remove()
+        remove_temporaries()
+        if main_thread:
             signal.signal(signal.SIGINT, old_int or signal.SIG_DFL)  # None: set outside Python
             signal.signal(signal.SIGTERM, old_term or signal.SIG_DFL)
-        else:
-            remove_temporaries()
+    if signals.swallowed is not None and code not in (EXIT_INTERRUPTED, EXIT_TERMINATED):
+        code = signals.swallowed  # the command ended before the signal, sent again, came
     if code in (EXIT_INTERRUPTED, EXIT_TERMINATED):
         word = "interrupted" if code == EXIT_INTERRUPTED else "terminated"
         print(f"wmr-mj: {word}", file=sys.stderr)
