@@ -53,6 +53,33 @@ def member_range(scenario: Scenario, members: Any) -> tuple[int, int]:
     return int(lo), int(hi)
 
 
+def actions_of(action: Any, n: int, used: np.ndarray | None = None) -> np.ndarray:
+    """``action`` as (n, 2) torque fractions, checked finite where ``used`` (default: all).
+
+    Values outside [-1, 1] are kept (the fleet clips them); a NaN or an infinity would run
+    the plant on NaN torques and return NaN observations and rewards.
+
+    Raises:
+        InputError: the action is not ``n`` pairs of numbers, or a used one is not finite.
+    """
+    shape = "(2,)" if n == 1 else f"({n}, 2)"
+    try:
+        a = np.asarray(action, dtype=np.float64).reshape(n, 2)
+    except (TypeError, ValueError):
+        raise InputError(
+            f"Track-v0: step: action: expected {shape} numbers, got {action!r}"
+        ) from None
+    bad = ~np.isfinite(a).all(axis=1) & (True if used is None else used)
+    if bad.any():
+        rows = np.flatnonzero(bad)
+        where = "action" if n == 1 else f"actions of sub-environments {rows.tolist()}"
+        raise InputError(
+            f"Track-v0: step: {where}: expected finite numbers (outside [-1, 1] they are "
+            f"clipped), got {a[rows].tolist() if n > 1 else a[0].tolist()}"
+        )
+    return a
+
+
 def spaces_of() -> tuple[spaces.Box, spaces.Box]:
     """``(observation_space, action_space)`` of one environment."""
     low, high = bounds()
@@ -164,10 +191,10 @@ class TrackEnv(gym.Env[np.ndarray, np.ndarray]):
         return obs[0], {key: v[0].item() for key, v in info.items()}
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        """One control period under ``action`` (clipped to [-1, 1])."""
+        """One control period under ``action`` (clipped to [-1, 1]; NaN or inf refused)."""
         if not self._running:
             raise InputError("Track-v0: step: the episode has ended (or not begun); call reset()")
-        a = np.asarray(action, dtype=np.float64).reshape(1, 2)
+        a = actions_of(action, 1)
         obs, reward, term, trunc, info, reasons = self.fleet.step(a)
         out = {key: v[0].item() for key, v in info.items()}
         if 0 in reasons:

@@ -26,7 +26,7 @@ from ..control.observation import SIZE
 from ..errors import InputError
 from ..scenario import Scenario
 from .fleet import INFO_KEYS, Fleet, RewardWeights
-from .track import load, member_range, reset_member, spaces_of
+from .track import actions_of, load, member_range, reset_member, spaces_of
 
 
 class TrackVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
@@ -126,13 +126,17 @@ class TrackVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
     def step(
         self, actions: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
-        """One control period for every sub-environment (autoresetting those that ended)."""
+        """One control period for every sub-environment (autoresetting those that ended).
+
+        Actions outside [-1, 1] are clipped; a NaN or inf one is refused, except for a
+        sub-environment this step resets (its action is ignored).
+        """
         n = self.num_envs
         if not (self._running | self._autoreset).all():
             raise InputError("Track-v0: step: call reset() first")
-        acts = np.asarray(actions, dtype=np.float64).reshape(n, 2)
-        again = np.flatnonzero(self._autoreset).tolist()
         running = self._running & ~self._autoreset
+        acts = actions_of(actions, n, running)
+        again = np.flatnonzero(self._autoreset).tolist()
         obs, reward, term, trunc, info, reasons = self.fleet.step(acts)
         live = np.flatnonzero(running)
         infos = _batched({key: v[live] for key, v in info.items()}, live, n)
