@@ -128,7 +128,7 @@ def cmd_tune(args: argparse.Namespace) -> int:
 
 def add_tune_parser(sub: Any) -> None:
     """Add the ``tune`` subcommand to the CLI's subparsers."""
-    from ..experiments.tune import GENERATION, JUDGE_MEMBERS, SAMPLERS
+    from ..experiments.tune_defaults import GENERATION, JUDGE_MEMBERS, SAMPLERS
 
     p = sub.add_parser(
         "tune", help="tune a controller's parameters on training members; judge on held-out"

@@ -22,15 +22,12 @@ import numpy as np
 
 from ..errors import InputError
 
-SAMPLERS = ("tpe", "cmaes", "random")
-"""Optuna samplers ``--sampler`` can name."""
-
 
 def sampler(kind: str, seed: int, generation: int, size: int) -> Any:
     """The sampler of one generation, seeded from ``(seed, generation)``.
 
     Args:
-        kind: one of :data:`SAMPLERS`.
+        kind: one of :data:`~wmr_mj.experiments.tune_defaults.SAMPLERS`.
         seed: the study's seed.
         generation: the generation's index.
         size: trials a generation (TPE's random start-up trials; CMA-ES's population).

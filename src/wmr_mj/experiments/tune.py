@@ -52,15 +52,11 @@ from .engine import CHUNK, Engine, LocalEngine, check_memory, chunks
 from .ensemble import MAX_MEMBERS, ensemble, member
 from .results import SUMMARY_METRICS, Chunk, compare_results, simulate_chunk
 from .space import Dimension, check_space, loaded_point, parse_space
-from .study import SAMPLERS
+from .tune_defaults import GENERATION, JUDGE_MEMBERS, SAMPLERS
 from .tune_report import held_out_line
 
 TUNING_OFFSET = 1_000_000
 """Index of a scenario's first tuning member (above any judging ensemble's members)."""
-GENERATION = 8
-"""Trials asked at once (one engine job); fixed by the command, never by the workers."""
-JUDGE_MEMBERS = 16
-"""Judging members a scenario by default (the ``ci`` suite's ensemble)."""
 
 assert TUNING_OFFSET > MAX_MEMBERS
 
