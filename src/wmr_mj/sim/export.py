@@ -11,15 +11,40 @@ pyarrow comes with rerun-sdk; pandas is needed only for :func:`to_frame`.
 from __future__ import annotations
 
 import os
+from collections.abc import Mapping
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Protocol
 
 from ..errors import InputError
 
 if TYPE_CHECKING:
+    import numpy as np
     import pyarrow as pa
 
-    from .trace import Run
+    from ..scenario import Scenario
+
+
+class Run(Protocol):
+    """What a trace's export reads of a run; :class:`wmr_mj.sim.trace.Run` is one.
+
+    (A protocol, so that this module needs nothing of :mod:`.trace`, which uses it.)
+    """
+
+    @property
+    def scenario(self) -> Scenario:
+        """The member's scenario (its name, member index and control step)."""
+        ...
+
+    @property
+    def controller(self) -> str:
+        """The controller's name."""
+        ...
+
+    @property
+    def trace(self) -> Mapping[str, np.ndarray]:
+        """Channel -> (periods,) float64 samples, in :data:`wmr_mj.sim.CHANNELS`' order."""
+        ...
+
 
 UNITS: dict[str, str] = {
     "t": "s",
