@@ -19,7 +19,6 @@ from dataclasses import fields
 from itertools import chain
 from typing import Any
 
-import mujoco
 import numpy as np
 
 from ...ops import Value
@@ -402,4 +401,4 @@ class FloatLanes:
     def step_wrenched(self, ids: list[int]) -> None:
         """Apply the wrenches of :meth:`wrench_rows` and take one physics step."""
         self.worlds.set_wrench(0, self._wrench)
-        mujoco.mj_step(self._model, self._data)
+        self.worlds.step(ids, 1)

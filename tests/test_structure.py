@@ -1,0 +1,38 @@
+"""Who owns what: one module steps MuJoCo.
+
+``plants/mujoco/worlds.py`` holds the members' models and data, as MjData or as rows of one
+``mujoco.batch.Batch``; stepping them anywhere else would bypass its bookkeeping (which rows
+have stepped, the batch or the data).
+"""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import wmr_mj
+
+ROOT = Path(wmr_mj.__file__).parent
+STEPPERS = {"mj_step", "mj_step1", "mj_step2", "rollout", "batch"}
+"""MuJoCo's functions (and module) that advance a simulation."""
+
+
+def test_one_module_steps_mujoco():
+    owner = Path("plants/mujoco/worlds.py")
+    uses: dict[str, list[str]] = {}
+    for path in sorted(ROOT.rglob("*.py")):
+        tree = ast.parse(path.read_text(encoding="utf-8"))
+        for node in ast.walk(tree):
+            name = None
+            if isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name):
+                if node.value.id == "mujoco" and node.attr in STEPPERS:
+                    name = f"mujoco.{node.attr}"
+            elif isinstance(node, ast.ImportFrom) and (node.module or "").startswith("mujoco"):
+                picked = {a.name for a in node.names} & STEPPERS
+                if picked or node.module == "mujoco.batch":
+                    name = f"from {node.module} import {', '.join(a.name for a in node.names)}"
+            elif isinstance(node, ast.Import):
+                name = next((a.name for a in node.names if a.name == "mujoco.batch"), None)
+            if name is not None:
+                uses.setdefault(str(path.relative_to(ROOT)), []).append(f"{node.lineno}: {name}")
+    assert set(uses) == {str(owner)}, uses
