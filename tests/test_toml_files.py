@@ -45,7 +45,12 @@ COMMANDS = {
 }
 
 
-@pytest.fixture(params=sorted(BAD))
+@pytest.fixture(
+    params=[
+        "binary",
+        *(pytest.param(k, marks=pytest.mark.slow) for k in sorted(BAD) if k != "binary"),
+    ]
+)
 def bad_file(request, tmp_path):
     data, why = BAD[request.param]
     f = tmp_path / "bad.toml"
