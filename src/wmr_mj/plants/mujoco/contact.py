@@ -21,6 +21,7 @@ import numpy as np
 from ... import ops
 from ...ops import Value
 from .. import tire
+from ..ground import Ground
 from .lanes import col
 from .params import SLIP_GUARD, MujocoParams
 from .state import BodyState
@@ -155,33 +156,21 @@ def patch_step(
     return ux_new, uy_new, F_x, F_y
 
 
-def world_wrench(
-    F_x: Value, F_y: Value, fx: Value, fy: Value, h: Value
-) -> tuple[Value, Value, Value, Value]:
-    """A wheel's tyre force as the world wrench on its body: ``(w_x, w_y, m_x, m_y)``.
-
-    The force ``(F_x, F_y)`` (N) along and across the heading ``(fx, fy)`` acts at the floor
-    point below the hub, ``h`` m below it: on the hub, a force and the moment of that offset.
-    """
-    wx = F_x * fx - F_y * fy
-    wy = F_x * fy + F_y * fx
-    return wx, wy, h * wy, -h * wx
-
-
 class TireContact:
     """The tyre model of a member set (one kind; each member its own parameters), over lanes.
 
     Args:
         law: the members' :class:`TyreLaw` (on (B, 1) arrays, or floats for a lone member).
         lanes: how the members' per-wheel quantities are held (:mod:`.lanes`).
+        ground: the surface the members' wheels roll on (its contact frame and wrench).
 
     Attributes:
-        law: as given.
+        law, ground: as given.
         ux, uy: the contact patches' longitudinal and lateral deformation, per wheel, m.
     """
 
-    def __init__(self, law: TyreLaw, lanes: Any) -> None:
-        self.law = law
+    def __init__(self, law: TyreLaw, lanes: Any, ground: Ground) -> None:
+        self.law, self.ground = law, ground
         self._lanes = lanes
         self.sides = lanes.sides
         self.ux = lanes.zeros()
@@ -212,24 +201,23 @@ class TireContact:
             on: the members that step (the others keep their deformation): True for all,
                 else (B, 1) bool.
             rows: each lane's world wrench to fill for ``xfrc_applied`` of its wheel bodies,
-                ``row[c]`` component ``c`` (the force at the floor point below the hub, and
-                the moment of its offset from the hub).
+                ``row[c]`` component ``c`` (:meth:`wmr_mj.plants.ground.Ground.wrench`).
 
         Returns:
             ``(F_x, F_y)``: the forces along and across each wheel's heading, N.
         """
-        fx, fy = body.floor_heading()
-        c_x, c_y, spin = col(fx), col(fy), col(body.spin)
+        ground = self.ground
+        frame = ground.contact_frame(body)
+        lined, spin = tuple(map(col, frame)), col(body.spin)
         law, ux, uy = self.law, self.ux, self.uy
         F_x, F_y = [], []
-        velocities = body.hub_velocities(fx, fy, self.sides)
+        velocities = ground.hub_velocities(body, frame, self.sides)
         for j, side in enumerate(self.sides):
             V_x, V_y = velocities[j]
             V_r = r * (psi[j] + spin)
             u_x, u_y, f_x, f_y = patch_step(law, ux[j], uy[j], V_x, V_y, V_r, fz[j], mu[j], dt)
             ux[j], uy[j] = ops.where(on, u_x, ux[j]), ops.where(on, u_y, uy[j])
-            row = rows[j]
-            row[0], row[1], row[3], row[4] = world_wrench(f_x, f_y, c_x, c_y, body.hub_height(side))
+            ground.wrench(rows[j], lined, f_x, f_y, body, side)
             F_x.append(f_x)
             F_y.append(f_y)
         return F_x, F_y

@@ -17,6 +17,7 @@ import numpy as np
 
 from ...errors import require
 from ...types import RobotParams
+from ..ground import ground_of
 from ..terrain import Patch, Terrain
 from .params import INTEGRATORS, MAX_PHYSICS_DT, MujocoParams
 
@@ -176,7 +177,8 @@ def build_spec(
     Iw_tilt = m_w * (3 * r * r + 4 * half_width * half_width) / 12
     Ic_yaw = robot.I - wheels_yaw(robot)
 
-    chassis.pos = [0.0, 0.0, r]
+    ground = ground_of(terrain)
+    chassis.pos = ground.place(0.0, 0.0, 0.0, r)[:3]  # the model's reference pose
     chassis.mass = robot.m - 2 * m_w
     chassis.inertia = [tilt_ratio * Ic_yaw, tilt_ratio * Ic_yaw, Ic_yaw]
     for side, sign in (("L", 1.0), ("R", -1.0)):
@@ -211,6 +213,8 @@ def build_spec(
     spec.geom("axle").fromto = [0.0, -(b - half_width), 0.0, 0.0, b - half_width, 0.0]
     deck = spec.geom("deck")
     deck.size = [caster_x - 0.05, max(0.05, b - 2 * half_width - 0.04), float(deck.size[2])]
+
+    ground.emit(spec)
 
     opt = spec.option
     opt.timestep = physics_dt

@@ -20,6 +20,7 @@ import numpy as np
 
 from ... import ops
 from ...errors import ParamError
+from ..ground import ground_of
 from ..timing import whole_steps
 from .contact import TireContact, TyreLaw, check_stiffness
 from .friction import FrictionSampler
@@ -78,6 +79,9 @@ class MujocoRobots:
         self.models, self.datas = w.models, w.datas
         self.body_ids, self.qpos_adr, self.dof_adr = w.body_ids, w.qpos_adr, w.dof_adr
         self.tire = members[0].params.tire
+        self.grounds = [ground_of(m.terrain) for m in members]
+        if len(set(self.grounds)) != 1:
+            raise ValueError(f"one ground per batch, got {sorted(map(str, set(self.grounds)))}")
         L: Any = FloatLanes(w) if lone else ArrayLanes(w)
         self.lanes = L
         n = len(members)
@@ -96,7 +100,7 @@ class MujocoRobots:
                     raise ParamError("tire_relaxation_x", why, mem.params.tire_relaxation_x)
             mass = np.array([mem.robot.m for mem in members])
             law = TyreLaw(self.tire, [mem.params for mem in members], spin, mass)
-            self.contact = TireContact(law.member(0) if lone else law, L)
+            self.contact = TireContact(law.member(0) if lone else law, L, self.grounds[0])
         self.friction = FrictionSampler([m.terrain for m in members])
         self.stepper = PeriodStepper(w, L, self.friction, self.contact, physics_dt, self._r)
         self._all, self._size = list(range(n)), n
@@ -139,13 +143,13 @@ class MujocoRobots:
         self.stepper.hit = [f > 0.0 for f in self.stepper.normal]
 
     def _place(self, i: int, member: Member) -> np.ndarray:
-        """Put member ``i`` at its initial pose, wheels on the floor; its empty history ring."""
+        """Put member ``i`` at its initial pose, wheels on the ground; its empty history ring."""
         m, d, initial = self.models[i], self.datas[i], member.initial
         q, a = d.qpos, self.qpos_adr["root"]
         mujoco.mj_resetData(m, d)
         pristine = d.history.copy()  # an empty ring, its newest entry the last
-        half = 0.5 * initial.theta
-        q[a : a + 7] = [initial.x, initial.y, member.robot.r, math.cos(half), 0, 0, math.sin(half)]
+        place = self.grounds[i].place
+        q[a : a + 7] = place(initial.x, initial.y, initial.theta, member.robot.r)
         mujoco.mj_forward(m, d)
         return pristine
 
