@@ -1,9 +1,10 @@
 """Two checkouts' loop-to-bare ratios, taking turns in fresh processes.
 
 Run: ``python benchmarks/turns.py OTHER [--members 1] [--duration 20] [--repeats 5]
-[--turns 8]``, where ``OTHER`` is another checkout of this repository (``git worktree add``).
-Each turn runs one checkout's ``benchmarks/bench.py`` :func:`side_by_side` on ``dry_circle``
-in a fresh process with that checkout's ``src`` first on ``PYTHONPATH``; the two alternate
+[--turns 8] [--scenario dry_circle]``, where ``OTHER`` is another checkout of this repository
+(``git worktree add``). Each turn runs one checkout's ``benchmarks/bench.py``
+:func:`side_by_side` on the scenario (``wet_patch_fiala`` for the tyre model's path) in a fresh
+process with that checkout's ``src`` first on ``PYTHONPATH``; the two alternate
 (ABBA), so a slow minute of the shared machine falls on both. Prints each turn's ratio and,
 for each checkout, the median and range of the ratios and the median loop cost (us a
 robot-step).
@@ -27,16 +28,19 @@ import contextlib, io, json, os, sys
 sys.path.insert(0, os.path.join(sys.argv[1], "benchmarks"))
 import bench
 with contextlib.redirect_stdout(io.StringIO()):
-    out = bench.side_by_side("dry_circle", int(sys.argv[2]), float(sys.argv[3]), int(sys.argv[4]))
+    out = bench.side_by_side(sys.argv[5], int(sys.argv[2]), float(sys.argv[3]), int(sys.argv[4]))
 out["load"] = os.getloadavg()[0]
 print(json.dumps(out))
 """
 
 
-def turn(checkout: Path, members: int, duration: float, repeats: int) -> dict[str, float]:
+def turn(
+    checkout: Path, members: int, duration: float, repeats: int, scenario: str
+) -> dict[str, float]:
     """One fresh process's ``side_by_side`` figures for ``checkout``."""
     env = dict(os.environ, PYTHONPATH=str(checkout / "src"))
     argv = [sys.executable, "-c", _TURN, str(checkout), str(members), str(duration), str(repeats)]
+    argv.append(scenario)
     done = subprocess.run(argv, capture_output=True, text=True, env=env, check=False)
     if done.returncode:
         raise SystemExit(f"{checkout}: the turn failed:\n{done.stderr[-2000:]}")
@@ -50,6 +54,7 @@ def main() -> int:
     ap.add_argument("--duration", type=float, default=20.0, help="s")
     ap.add_argument("--repeats", type=int, default=5, help="best of N within a turn")
     ap.add_argument("--turns", type=int, default=8, help="turns of each checkout")
+    ap.add_argument("--scenario", default="dry_circle", help="a bundled scenario")
     a = ap.parse_args()
     if not (a.other / "benchmarks" / "bench.py").is_file():
         print(f"{a.other}: expected a checkout holding benchmarks/bench.py", file=sys.stderr)
@@ -58,7 +63,7 @@ def main() -> int:
     got: dict[str, list[dict[str, float]]] = {name: [] for name in trees}
     for k in range(a.turns):
         for name in ("this", "other") if k % 2 == 0 else ("other", "this"):
-            out = turn(trees[name], a.members, a.duration, a.repeats)
+            out = turn(trees[name], a.members, a.duration, a.repeats, a.scenario)
             got[name].append(out)
             print(
                 f"  {name}: {out['ratio']:.2f}x bare ({out['loop_us']:.1f} us against "
