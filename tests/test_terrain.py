@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from wmr_mj.errors import ParamError
+from wmr_mj.plants.shapes import SHAPES, Box, Circle, Disc, Rect, Strip
 from wmr_mj.plants.terrain import Patch, Terrain, TerrainIndex, patch_clearance
 
 
@@ -89,6 +90,46 @@ def test_negative_base_mu_is_rejected() -> None:
     with pytest.raises(ParamError) as info:
         Terrain(mu=-1.0)
     assert info.value.key == "mu"
+
+
+# --------------------------------------------------------------------------- shapes
+
+
+FAR = (-9.0, 9.0, -8.0, 8.0)
+
+
+def test_each_shape_name_is_its_class() -> None:
+    assert {"rect": Rect, "circle": Circle, "strip": Strip} == SHAPES
+    assert type(Patch("rect", x=(0.0, 1.0), y=(2.0, 3.0)).form) is Rect
+    assert type(Patch("circle", center=(1.0, 2.0), radius=0.5).form) is Circle
+    assert type(Patch("strip", y=(0.0, 1.0)).form) is Strip
+
+
+@pytest.mark.parametrize(
+    ("patch", "bounds", "drawn"),
+    [
+        (Patch("rect", x=(0.0, 1.0), y=(2.0, 3.0)), (0.0, 1.0, 2.0, 3.0), Box(0.0, 1.0, 2.0, 3.0)),
+        (Patch("circle", center=(1.0, 2.0), radius=0.5), (0.5, 1.5, 1.5, 2.5), Disc(1.0, 2.0, 0.5)),
+        (Patch("strip", x=(1.0, 2.0)), None, Box(1.0, 2.0, -8.0, 8.0)),
+        (Patch("strip", y=(1.0, 2.0)), None, Box(-9.0, 9.0, 1.0, 2.0)),
+    ],
+)
+def test_shapes_bounds_and_drawing(patch: Patch, bounds: object, drawn: object) -> None:
+    assert patch.form.bounds == bounds
+    assert patch.form.footprint(FAR) == drawn
+
+
+@pytest.mark.parametrize(
+    ("patch", "fields"),
+    [
+        (Patch("rect", x=(0.0, 1.0), y=(2.0, 3.0)), {"x": (0.5, 1.5), "y": (1.75, 2.75)}),
+        (Patch("circle", center=(1.0, 2.0), radius=0.5), {"center": (1.5, 1.75)}),
+        (Patch("strip", x=(1.0, 2.0)), {"x": (1.5, 2.5)}),  # a strip moves across only
+        (Patch("strip", y=(1.0, 2.0)), {"y": (0.75, 1.75)}),
+    ],
+)
+def test_shapes_move_their_own_fields(patch: Patch, fields: dict) -> None:
+    assert patch.form.moved(0.5, -0.25) == fields
 
 
 # --------------------------------------------------------------------------- spatial index

@@ -37,14 +37,7 @@ _BASE_DRAWS = 6
 
 def _shift(patch: Patch, dx: float, dy: float) -> Patch:
     """``patch`` moved by ``(dx, dy)`` m (a strip only across its band)."""
-
-    def moved(interval: tuple[float, float] | None, d: float) -> tuple[float, float] | None:
-        return None if interval is None else (interval[0] + d, interval[1] + d)
-
-    if patch.shape == "circle":
-        cx, cy = patch.center  # type: ignore[misc]
-        return dataclasses.replace(patch, center=(cx + dx, cy + dy))
-    return dataclasses.replace(patch, x=moved(patch.x, dx), y=moved(patch.y, dy))
+    return dataclasses.replace(patch, **patch.form.moved(dx, dy))
 
 
 def member(scenario: Scenario, k: int) -> Scenario:

@@ -1,19 +1,19 @@
-"""The friction field: a base ``mu`` and patches (rectangles, circles, strips), later ones win.
+"""The friction field: a base ``mu`` and patches (rects, circles, strips), later ones win.
 
-A strip is a band across the whole floor: given ``x = [lo, hi]`` it covers every ``y`` for
-``lo <= x <= hi``; given ``y = [lo, hi]`` it covers every ``x``. Patches are pure geometry
-here; the MuJoCo plant samples :meth:`Terrain.mu_at` under each wheel every physics step and
-adds visual-only geoms so viewers show the patches.
+A patch's shape is a class of :mod:`.shapes` (its test, edge distance, bounds and drawing);
+a strip is a band across the whole floor. Patches are pure geometry here; the MuJoCo plant
+samples :meth:`Terrain.mu_at` under each wheel every physics step and adds visual-only geoms
+so viewers show the patches. Where the ground's surface is, is :mod:`.ground`'s.
 """
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
 from ..errors import require
-
-SHAPES = ("rect", "circle", "strip")
+from .shapes import SHAPES, Shape
 
 
 def _interval(value: tuple[float, float] | None, key: str) -> None:
@@ -32,8 +32,9 @@ class Patch:
     """One friction patch.
 
     Attributes:
-        shape: ``"rect"`` (needs ``x`` and ``y``), ``"circle"`` (``center``, ``radius``) or
-            ``"strip"`` (exactly one of ``x`` or ``y``).
+        shape: a name of :data:`~.shapes.SHAPES`: ``"rect"`` (needs ``x`` and ``y``),
+            ``"circle"`` (``center``, ``radius``) or ``"strip"`` (exactly one of ``x`` or
+            ``y``).
         mu: friction coefficient inside the patch (>= 0).
         label: free text shown in recordings, e.g. ``"wet"`` or ``"ice"``.
         x, y: ``[lo, hi]`` extents, m.
@@ -54,38 +55,16 @@ class Patch:
         require(math.isfinite(self.mu) and self.mu >= 0, "mu", "a number >= 0", self.mu)
         _interval(self.x, "x")
         _interval(self.y, "y")
-        if self.shape == "rect":
-            require(self.x is not None, "x", "[xmin, xmax] for a rect (m)", None)
-            require(self.y is not None, "y", "[ymin, ymax] for a rect (m)", None)
-        elif self.shape == "circle":
-            require(
-                self.center is not None and len(self.center) == 2,
-                "center",
-                "[x, y] for a circle (m)",
-                self.center,
-            )
-            require(
-                self.radius is not None and self.radius > 0,
-                "radius",
-                "a number > 0 for a circle (m)",
-                self.radius,
-            )
-        else:
-            require(
-                (self.x is None) != (self.y is None),
-                "x",
-                "exactly one of x = [lo, hi] or y = [lo, hi] for a strip",
-                (self.x, self.y),
-            )
+        self.form  # noqa: B018 (built, and its fields checked, at once)
+
+    @functools.cached_property
+    def form(self) -> Shape:
+        """The patch's :class:`~.shapes.Shape`, built from its fields."""
+        return SHAPES[self.shape].of(self.x, self.y, self.center, self.radius)
 
     def contains(self, px: float, py: float) -> bool:
         """Whether the floor point ``(px, py)`` (m) lies in the patch (boundary included)."""
-        if self.shape == "circle":
-            cx, cy = self.center  # type: ignore[misc]
-            return (px - cx) ** 2 + (py - cy) ** 2 <= self.radius**2  # type: ignore[operator]
-        if self.x is not None and not self.x[0] <= px <= self.x[1]:
-            return False
-        return self.y is None or self.y[0] <= py <= self.y[1]
+        return self.form.contains(px, py)
 
 
 @dataclass(frozen=True)
@@ -106,7 +85,7 @@ class Terrain:
     def mu_at(self, px: float, py: float) -> float:
         """Friction coefficient at floor point ``(px, py)``, m."""
         for patch in reversed(self.patches):
-            if patch.contains(px, py):
+            if patch.form.contains(px, py):
                 return patch.mu
         return self.mu
 
@@ -117,31 +96,7 @@ def patch_clearance(terrain: Terrain, px: float, py: float) -> float:
     Within that distance no patch's :meth:`Patch.contains` can change (patches are closed
     sets), so neither can :meth:`Terrain.mu_at`; ``inf`` without patches.
     """
-    return min((_clearance(p, px, py) for p in terrain.patches), default=math.inf)
-
-
-def _clearance(patch: Patch, px: float, py: float) -> float:
-    """Distance from ``(px, py)`` to ``patch``'s boundary, m."""
-    if patch.shape == "circle":
-        cx, cy = patch.center  # type: ignore[misc]
-        return abs(math.hypot(px - cx, py - cy) - patch.radius)  # type: ignore[operator]
-    gaps = []  # signed distance inside (+) / outside (-) each extent
-    if patch.x is not None:
-        gaps.append(min(px - patch.x[0], patch.x[1] - px))
-    if patch.y is not None:
-        gaps.append(min(py - patch.y[0], patch.y[1] - py))
-    if all(g >= 0 for g in gaps):
-        return min(gaps)  # inside: to the nearest edge
-    return math.hypot(*(min(g, 0.0) for g in gaps))  # outside: to the box
-
-
-def _bounds(patch: Patch) -> tuple[float, float, float, float]:
-    """Bounding box ``(x_lo, x_hi, y_lo, y_hi)`` of a bounded patch (a rect or a circle), m."""
-    if patch.shape == "circle":
-        cx, cy = patch.center  # type: ignore[misc]
-        rad = float(patch.radius)  # type: ignore[arg-type]
-        return cx - rad, cx + rad, cy - rad, cy + rad
-    return (*patch.x, *patch.y)  # type: ignore[misc]
+    return min((p.form.clearance(px, py) for p in terrain.patches), default=math.inf)
 
 
 CELL_MARGIN = 1e-9
@@ -152,9 +107,9 @@ place a cell's edge a few ulps from where the arithmetic puts it."""
 class TerrainIndex:
     """A terrain prepared for many look-ups: ``mu`` at a point and the clearance around it.
 
-    Rects and circles go into a uniform grid of their bounding boxes (about one patch a cell);
-    strips, unbounded along one axis, stay in a list of their own. A look-up checks the
-    patches listed in the point's cell and every strip, and gives exactly
+    Bounded shapes (rects, circles) go into a uniform grid of their bounding boxes (about one
+    patch a cell); strips, unbounded along one axis, stay in a list of their own. A look-up
+    checks the patches listed in the point's cell and every strip, and gives exactly
     :meth:`Terrain.mu_at`'s answer (the same :meth:`Patch.contains`, the highest index wins).
     The clearance is the distance to the nearest boundary of those patches or to the cell's
     edge (a patch not listed in the cell does not reach into it), whichever is less.
@@ -165,14 +120,14 @@ class TerrainIndex:
 
     def __init__(self, terrain: Terrain) -> None:
         self.terrain = terrain
-        patches = terrain.patches
-        self._strips = [i for i, p in enumerate(patches) if p.shape == "strip"]
-        boxed = [i for i, p in enumerate(patches) if p.shape != "strip"]
+        self._forms = forms = [p.form for p in terrain.patches]
+        self._strips = [i for i, f in enumerate(forms) if f.bounds is None]
+        boxed = [i for i, f in enumerate(forms) if f.bounds is not None]
         self._cells: list[list[int]] = []
         self._nx = self._ny = 0
         if not boxed:
             return
-        boxes = [_bounds(patches[i]) for i in boxed]
+        boxes = [b for b in (forms[i].bounds for i in boxed) if b is not None]
         self._x0 = min(b[0] for b in boxes)
         self._y0 = min(b[2] for b in boxes)
         width = max(max(b[1] for b in boxes) - self._x0, 1e-6)
@@ -220,27 +175,27 @@ class TerrainIndex:
 
     def mu_at(self, px: float, py: float) -> float:
         """:meth:`Terrain.mu_at` at ``(px, py)``, m."""
-        patches = self.terrain.patches
+        forms = self._forms
         best = -1
         for i in self._strips:
-            if i > best and patches[i].contains(px, py):
+            if i > best and forms[i].contains(px, py):
                 best = i
         for i in reversed(self._cell(px, py)[0]):
             if i <= best:
                 break
-            if patches[i].contains(px, py):
+            if forms[i].contains(px, py):
                 best = i
                 break
-        return patches[best].mu if best >= 0 else self.terrain.mu
+        return self.terrain.patches[best].mu if best >= 0 else self.terrain.mu
 
     def mu_and_clearance(self, px: float, py: float) -> tuple[float, float]:
         """``mu`` at ``(px, py)`` and a distance within which it cannot change, m."""
-        patches = self.terrain.patches
+        forms = self._forms
         cell, nearest = self._cell(px, py)
         for i in self._strips:
-            nearest = min(nearest, _clearance(patches[i], px, py))
+            nearest = min(nearest, forms[i].clearance(px, py))
         for i in cell:
-            nearest = min(nearest, _clearance(patches[i], px, py))
+            nearest = min(nearest, forms[i].clearance(px, py))
         return self.mu_at(px, py), nearest
 
 

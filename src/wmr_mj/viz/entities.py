@@ -17,6 +17,7 @@ import numpy as np
 import rerun as rr
 
 from ..metrics import position_error
+from ..plants.shapes import Disc
 from .layout import PANELS, TIMELINE, RunSlot, series_path
 from .style import GREY, PATH_RADIUS, Z_GROUND, Z_LINES, Z_PATCH0, Z_PATCH_STEP, mu_color, tint
 
@@ -99,18 +100,15 @@ def log_terrain(
     for i, p in enumerate(terrain.patches):
         z = Z_PATCH0 + i * Z_PATCH_STEP
         text = f"{p.label} mu={p.mu:g}" if p.label else f"mu={p.mu:g}"
-        if p.shape == "circle":
-            if p.center is None or p.radius is None:  # Patch validation rules this out
-                continue
-            c_centers.append((p.center[0], p.center[1], z))
-            c_radii.append(p.radius)
+        drawn = p.form.footprint((xmin, xmax, ymin, ymax))
+        if isinstance(drawn, Disc):
+            c_centers.append((drawn.cx, drawn.cy, z))
+            c_radii.append(drawn.radius)
             c_colors.append(mu_color(p.mu))
             c_labels.append(text)
             continue
-        x0, x1 = p.x if p.x is not None else (xmin, xmax)
-        y0, y1 = p.y if p.y is not None else (ymin, ymax)
-        x0, x1 = max(x0, xmin), min(x1, xmax)
-        y0, y1 = max(y0, ymin), min(y1, ymax)
+        x0, x1 = max(drawn.x_lo, xmin), min(drawn.x_hi, xmax)
+        y0, y1 = max(drawn.y_lo, ymin), min(drawn.y_hi, ymax)
         if x1 <= x0 or y1 <= y0:
             continue
         centers.append((0.5 * (x0 + x1), 0.5 * (y0 + y1), z))

@@ -181,12 +181,10 @@ def extent(group: ScenarioGroup) -> tuple[float, float, float, float]:
                 ys.append(np.asarray(tr[cy], dtype=np.float64))
     terrain = group.slots[0].run.scenario.terrain
     for p in terrain.patches:
-        if p.shape == "circle" and p.center is not None and p.radius is not None:
-            xs.append(np.array([p.center[0] - p.radius, p.center[0] + p.radius]))
-            ys.append(np.array([p.center[1] - p.radius, p.center[1] + p.radius]))
-        elif p.shape == "rect" and p.x is not None and p.y is not None:
-            xs.append(np.asarray(p.x, dtype=np.float64))
-            ys.append(np.asarray(p.y, dtype=np.float64))
+        bounds = p.form.bounds  # None: open along an axis (a strip)
+        if bounds is not None:
+            xs.append(np.array(bounds[:2], dtype=np.float64))
+            ys.append(np.array(bounds[2:], dtype=np.float64))
     x = np.concatenate(xs) if xs else np.zeros(1)
     y = np.concatenate(ys) if ys else np.zeros(1)
     x = x[np.isfinite(x)]

@@ -18,6 +18,7 @@ import numpy as np
 from ...errors import require
 from ...types import RobotParams
 from ..ground import ground_of
+from ..shapes import Disc
 from ..terrain import Patch, Terrain
 from .params import INTEGRATORS, MAX_PHYSICS_DT, MujocoParams
 
@@ -108,19 +109,16 @@ def _add_patch_geom(spec: mujoco.MjSpec, index: int, patch: Patch) -> None:
     geom.conaffinity = 0
     geom.mass = 0.0
     geom.rgba = mu_rgba(patch.mu)
-    if patch.shape == "circle":
-        cx, cy = patch.center  # type: ignore[misc]
+    far = (-PATCH_STRIP_HALF_LENGTH, PATCH_STRIP_HALF_LENGTH) * 2  # a strip's open direction
+    drawn = patch.form.footprint(far)
+    if isinstance(drawn, Disc):
         geom.type = mujoco.mjtGeom.mjGEOM_CYLINDER
-        geom.size = [float(patch.radius), PATCH_THICKNESS, 0.0]  # type: ignore[arg-type]
-        geom.pos = [float(cx), float(cy), z]
+        geom.size = [drawn.radius, PATCH_THICKNESS, 0.0]
+        geom.pos = [drawn.cx, drawn.cy, z]
         return
-    # A rect has both extents; a strip is open (PATCH_STRIP_HALF_LENGTH) along the other axis.
-    far = (-PATCH_STRIP_HALF_LENGTH, PATCH_STRIP_HALF_LENGTH)
-    x_lo, x_hi = patch.x if patch.x is not None else far
-    y_lo, y_hi = patch.y if patch.y is not None else far
     geom.type = mujoco.mjtGeom.mjGEOM_BOX
-    geom.size = [(x_hi - x_lo) / 2, (y_hi - y_lo) / 2, PATCH_THICKNESS]
-    geom.pos = [(x_hi + x_lo) / 2, (y_hi + y_lo) / 2, z]
+    geom.size = [(drawn.x_hi - drawn.x_lo) / 2, (drawn.y_hi - drawn.y_lo) / 2, PATCH_THICKNESS]
+    geom.pos = [(drawn.x_hi + drawn.x_lo) / 2, (drawn.y_hi + drawn.y_lo) / 2, z]
 
 
 def build_spec(
