@@ -3,12 +3,14 @@ the friction circle under combined slip, the inverses and the relaxation step.""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
 import pytest
 
 from wmr_mj.plants import tire
+from wmr_mj.plants.mujoco import MujocoParams
 
 C_K, C_A = 15.0, 10.0  # the plant's default stiffnesses per unit load
 MF = {"C_x": 1.65, "E_x": 0.5, "C_y": 1.3, "E_y": -0.35}  # the plant's default shape
@@ -308,3 +310,50 @@ def test_every_law_on_floats_gives_an_array_elements_bits() -> None:
             for part, column in zip(parts, columns, strict=True):
                 assert type(part) is float, (name, type(part))
                 assert _bits_equal(part, column[i]), (name, i, part, column[i])
+
+
+# ------------------------------------------------------------------ laws as classes
+
+
+def test_each_tyre_name_is_its_law_and_takes_plant_keys() -> None:
+    assert {
+        "coulomb": None,
+        "fiala": tire.Fiala,
+        "magic_formula": tire.MagicFormula,
+    } == tire.TIRE_MODELS
+    keys = {f.name for f in dataclasses.fields(MujocoParams)}
+    for law in (tire.Fiala, tire.MagicFormula):
+        assert set(law.PARAMS) <= keys
+    assert MujocoParams(tire="fiala").ignored().keys() == {"mf_C_x", "mf_E_x", "mf_C_y", "mf_E_y"}
+    assert not MujocoParams(tire="magic_formula").ignored()
+    assert all(k.startswith(("tire_", "mf_")) for k in MujocoParams().ignored())
+
+
+def test_law_classes_are_their_functions_on_columns_and_on_a_members_floats() -> None:
+    rng = np.random.default_rng(11)
+    B = 6
+    kappa, alpha = rng.uniform(-0.5, 0.5, (B, 2)), rng.uniform(-0.6, 0.6, (B, 2))
+    fz, mu = rng.uniform(0.0, 40.0, (B, 2)), rng.uniform(0.05, 1.0, (B, 2))
+    rho = rng.uniform(1.0, 3.0, (B, 2))
+    c_k, c_a = rng.uniform(5, 20, (B, 1)), rng.uniform(5, 20, (B, 1))
+    shape = [rng.uniform(1.2, 1.8, (B, 1)), rng.uniform(-1, 0.9, (B, 1))] * 2
+    laws = {
+        "fiala": (tire.Fiala(c_k, c_a), (c_k, c_a), tire.fiala, tire.fiala_utilisation,
+                  tire.fiala_hold),
+        "magic_formula": (tire.MagicFormula(c_k, c_a, *shape), (c_k, c_a, *shape),
+                          tire.magic_formula, tire.mf_utilisation, tire.mf_hold),
+    }  # fmt: skip
+    for law, params, force, util, hold in laws.values():
+        assert np.array_equal(law.force(kappa, alpha, fz, mu), force(kappa, alpha, fz, mu, *params))
+        assert np.array_equal(law.utilisation(kappa, alpha, mu), util(kappa, alpha, mu, *params))
+        assert np.array_equal(law.hold(kappa, alpha, rho), hold(kappa, alpha, rho))
+        fx, fy = law.force(kappa, alpha, fz, mu)
+        u = law.utilisation(kappa, alpha, mu)
+        for i in range(B):
+            one = law.member(i)
+            for j in range(2):
+                args = (float(kappa[i, j]), float(alpha[i, j]))
+                got = one.force(*args, float(fz[i, j]), float(mu[i, j]))
+                assert all(type(v) is float for v in got)
+                assert got == (fx[i, j], fy[i, j])
+                assert one.utilisation(*args, float(mu[i, j])) == u[i, j]

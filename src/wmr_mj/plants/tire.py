@@ -36,7 +36,10 @@ model (Chapter 7) that :func:`relax` discretises.
 
 from __future__ import annotations
 
+import copy
 import math
+from abc import ABC, abstractmethod
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -54,9 +57,6 @@ from .magic_formula import (
     mf_pure_inverse,
     mf_utilisation,
 )
-
-TIRE_MODELS: tuple[str, ...] = ("coulomb", "fiala", "magic_formula")
-"""Names a scenario may give ``plant.mujoco.tire``; ``coulomb`` is MuJoCo's own contact."""
 
 Array = np.ndarray | float
 
@@ -262,8 +262,114 @@ def fiala_hold(kappa: Array, alpha: Array, rho: Array) -> tuple[Array, Array]:
     return kappa / rho, ops.arctan(ops.tan(alpha) / rho)
 
 
+# --------------------------------------------------------------------------- laws as classes
+
+
+class TyreLaw(ABC):
+    """A tyre law with its parameters: what the plant's contact patch asks of it.
+
+    Parameters are floats (one wheel) or arrays broadcasting with the slips (a batch's (B, 1)
+    columns against its (B, 2) wheels); the methods are the law's functions above on them.
+
+    Attributes:
+        name: the law's name in a scenario (``plant.mujoco.tire``).
+        PARAMS: the ``[plant.mujoco]`` keys the constructor takes, in order.
+    """
+
+    name: ClassVar[str]
+    PARAMS: ClassVar[tuple[str, ...]]
+
+    @abstractmethod
+    def force(self, kappa: Array, alpha: Array, fz: Array, mu: Array) -> tuple[Any, Any]:
+        """``(F_x, F_y)``, N, at slip ratio ``kappa``, slip angle ``alpha`` (rad), load ``fz``."""
+
+    @abstractmethod
+    def utilisation(self, kappa: Array, alpha: Array, mu: Array) -> Any:
+        """The normalised combined slip, 1 at the law's peak."""
+
+    @abstractmethod
+    def hold(self, kappa: Array, alpha: Array, rho: Array) -> tuple[Any, Any]:
+        """The slip along ``(kappa, alpha)`` where the law peaks (its utilisation is 1)."""
+
+    def member(self, i: int) -> TyreLaw:
+        """Row ``i`` of a law on (B, 1) columns, on floats: the same numbers as that row."""
+        one = copy.copy(self)
+        for key, value in vars(self).items():
+            if isinstance(value, np.ndarray):
+                setattr(one, key, float(value[i, 0]))
+            elif isinstance(value, tuple):
+                setattr(one, key, tuple(float(v[i, 0]) for v in value))
+        return one
+
+
+class Fiala(TyreLaw):
+    """:func:`fiala` with its stiffnesses per unit load ``c_kappa`` and ``c_alpha``."""
+
+    name = "fiala"
+    PARAMS = ("tire_slip_stiffness", "tire_cornering_stiffness")
+
+    def __init__(self, c_kappa: Array, c_alpha: Array) -> None:
+        self.c_k, self.c_a = c_kappa, c_alpha
+
+    def force(self, kappa: Array, alpha: Array, fz: Array, mu: Array) -> tuple[Any, Any]:
+        """:func:`fiala`."""
+        return fiala(kappa, alpha, fz, mu, self.c_k, self.c_a)
+
+    def utilisation(self, kappa: Array, alpha: Array, mu: Array) -> Any:
+        """:func:`fiala_utilisation`."""
+        return fiala_utilisation(kappa, alpha, mu, self.c_k, self.c_a)
+
+    def hold(self, kappa: Array, alpha: Array, rho: Array) -> tuple[Any, Any]:
+        """:func:`fiala_hold`."""
+        return fiala_hold(kappa, alpha, rho)
+
+
+class MagicFormula(TyreLaw):
+    """:func:`magic_formula` with its stiffnesses and shape and curvature factors."""
+
+    name = "magic_formula"
+    PARAMS = (*Fiala.PARAMS, "mf_C_x", "mf_E_x", "mf_C_y", "mf_E_y")
+
+    def __init__(
+        self, c_kappa: Array, c_alpha: Array, C_x: Array, E_x: Array, C_y: Array, E_y: Array
+    ) -> None:
+        self.c_k, self.c_a = c_kappa, c_alpha
+        self.C_x, self.E_x, self.C_y, self.E_y = C_x, E_x, C_y, E_y
+        self.peak_args: tuple[Any, Any] = mf_peak_args(C_x, E_x, C_y, E_y)
+
+    def force(self, kappa: Array, alpha: Array, fz: Array, mu: Array) -> tuple[Any, Any]:
+        """:func:`magic_formula`."""
+        return magic_formula(
+            kappa, alpha, fz, mu, self.c_k, self.c_a, self.C_x, self.E_x, self.C_y, self.E_y,
+            self.peak_args,
+        )  # fmt: skip
+
+    def utilisation(self, kappa: Array, alpha: Array, mu: Array) -> Any:
+        """:func:`mf_utilisation`."""
+        return mf_utilisation(
+            kappa, alpha, mu, self.c_k, self.c_a, self.C_x, self.E_x, self.C_y, self.E_y,
+            self.peak_args,
+        )  # fmt: skip
+
+    def hold(self, kappa: Array, alpha: Array, rho: Array) -> tuple[Any, Any]:
+        """:func:`mf_hold`."""
+        return mf_hold(kappa, alpha, rho)
+
+
+TIRE_MODELS: dict[str, type[TyreLaw] | None] = {
+    "coulomb": None,
+    Fiala.name: Fiala,
+    MagicFormula.name: MagicFormula,
+}
+"""Names a scenario may give ``plant.mujoco.tire``, each with its law; ``coulomb`` is
+MuJoCo's own contact (no law of this module)."""
+
+
 __all__ = [
     "TIRE_MODELS",
+    "Fiala",
+    "MagicFormula",
+    "TyreLaw",
     "fiala",
     "fiala_hold",
     "fiala_pure",

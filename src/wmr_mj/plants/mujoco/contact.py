@@ -27,74 +27,60 @@ from .params import SLIP_GUARD, MujocoParams
 from .state import BodyState
 
 
-class TyreLaw:
-    """A tyre model's parameters and laws, for B members ((B, 1) arrays) or one (floats).
+class ContactLaw:
+    """A tyre model's law and its contact patch, for B members ((B, 1) arrays) or one (floats).
 
     Args:
-        kind: ``"fiala"`` or ``"magic_formula"``.
+        law: the force law (:data:`wmr_mj.plants.tire.TIRE_MODELS`: ``"fiala"``,
+            ``"magic_formula"``).
         params: each member's settings.
         spin_mass: each member's wheel spin inertia at its rim, ``J / r^2``, (B,) kg.
         mass: each member's total mass, (B,) kg.
+
+    Attributes:
+        law: the :class:`~wmr_mj.plants.tire.TyreLaw` on the members' parameters.
+        force, utilisation, hold: its methods.
+        sig_x, sig_y: relaxation lengths, m.
+        damp_x, damp_y: the patch's damping without its ``sqrt(F_z)`` factor.
     """
 
     def __init__(
         self,
-        kind: str,
+        law: str,
         params: Sequence[MujocoParams],
         spin_mass: np.ndarray,
         mass: np.ndarray,
     ) -> None:
-        self.kind = kind
-
         def column(key: str) -> np.ndarray:
             return np.array([[getattr(p, key)] for p in params], dtype=float)
 
-        self.c_k, self.c_a = column("tire_slip_stiffness"), column("tire_cornering_stiffness")
+        cls = tire.TIRE_MODELS[law]
+        if cls is None:
+            raise ValueError(f"{law!r} is MuJoCo's own contact, not a tyre law")
+        self._bind(cls(*map(column, cls.PARAMS)))
+        c_k, c_a = column("tire_slip_stiffness"), column("tire_cornering_stiffness")
         self.sig_x, self.sig_y = column("tire_relaxation_x"), column("tire_relaxation_y")
         zeta = column("tire_damping_ratio")
         # Critical damping 2 sqrt(k m_eff) with k = c F_z / sigma: the sqrt(F_z)-free part.
-        self.damp_x = 2.0 * zeta * np.sqrt(self.c_k / self.sig_x * spin_mass[:, None])
-        self.damp_y = 2.0 * zeta * np.sqrt(self.c_a / self.sig_y * 0.5 * mass[:, None])
-        self.C_x, self.E_x = column("mf_C_x"), column("mf_E_x")
-        self.C_y, self.E_y = column("mf_C_y"), column("mf_E_y")
-        self.peak_args: tuple[Any, Any] = tire.mf_peak_args(self.C_x, self.E_x, self.C_y, self.E_y)
+        self.damp_x: Any = 2.0 * zeta * np.sqrt(c_k / self.sig_x * spin_mass[:, None])
+        self.damp_y: Any = 2.0 * zeta * np.sqrt(c_a / self.sig_y * 0.5 * mass[:, None])
 
-    def member(self, i: int) -> TyreLaw:
+    def _bind(self, law: tire.TyreLaw) -> None:
+        # Bound methods as attributes: the patch step calls them without a further frame.
+        self.law = law
+        self.force, self.utilisation, self.hold = law.force, law.utilisation, law.hold
+
+    def member(self, i: int) -> ContactLaw:
         """Member ``i``'s law on floats (a lone run's wheels), the same numbers as its row."""
         one = copy.copy(self)
-        for key, value in vars(self).items():
-            if isinstance(value, np.ndarray):
-                setattr(one, key, float(value[i, 0]))
-        one.peak_args = (float(self.peak_args[0][i, 0]), float(self.peak_args[1][i, 0]))
+        for key in ("sig_x", "sig_y", "damp_x", "damp_y"):
+            setattr(one, key, float(getattr(self, key)[i, 0]))
+        one._bind(self.law.member(i))
         return one
-
-    def force(self, kappa: Value, alpha: Value, fz: Value, mu: Value) -> tuple[Value, Value]:
-        """The law's ``(F_x, F_y)``, N, at slip ratio ``kappa`` and slip angle ``alpha`` (rad)."""
-        if self.kind == "fiala":
-            return tire.fiala(kappa, alpha, fz, mu, self.c_k, self.c_a)
-        return tire.magic_formula(
-            kappa, alpha, fz, mu, self.c_k, self.c_a, self.C_x, self.E_x, self.C_y, self.E_y,
-            self.peak_args,
-        )  # fmt: skip
-
-    def utilisation(self, kappa: Value, alpha: Value, mu: Value) -> Value:
-        """The law's normalised combined slip, 1 at its peak."""
-        if self.kind == "fiala":
-            return tire.fiala_utilisation(kappa, alpha, mu, self.c_k, self.c_a)
-        return tire.mf_utilisation(
-            kappa, alpha, mu, self.c_k, self.c_a, self.C_x, self.E_x, self.C_y, self.E_y,
-            self.peak_args,
-        )  # fmt: skip
-
-    def hold(self, kappa: Value, alpha: Value, rho: Value) -> tuple[Value, Value]:
-        """The slip along ``(kappa, alpha)`` where the law peaks (its utilisation is 1)."""
-        if self.kind == "fiala":
-            return tire.fiala_hold(kappa, alpha, rho)
-        return tire.mf_hold(kappa, alpha, rho)
 
 
 def patch_step(
-    law: TyreLaw,
+    law: ContactLaw,
     ux: Value,
     uy: Value,
     V_x: Value,
@@ -160,7 +146,7 @@ class TireContact:
     """The tyre model of a member set (one kind; each member its own parameters), over lanes.
 
     Args:
-        law: the members' :class:`TyreLaw` (on (B, 1) arrays, or floats for a lone member).
+        law: the members' :class:`ContactLaw` (on (B, 1) arrays, or floats for a lone member).
         lanes: how the members' per-wheel quantities are held (:mod:`.lanes`).
         ground: the surface the members' wheels roll on (its contact frame and wrench).
 
@@ -169,7 +155,7 @@ class TireContact:
         ux, uy: the contact patches' longitudinal and lateral deformation, per wheel, m.
     """
 
-    def __init__(self, law: TyreLaw, lanes: Any, ground: Ground) -> None:
+    def __init__(self, law: ContactLaw, lanes: Any, ground: Ground) -> None:
         self.law, self.ground = law, ground
         self._lanes = lanes
         self.sides = lanes.sides

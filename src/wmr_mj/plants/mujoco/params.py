@@ -161,7 +161,8 @@ class MujocoParams:
 
     def ignored(self) -> dict[str, str]:
         """The keys these settings do not use, each with the setting that leaves it out."""
-        used = {"coulomb": (), "fiala": ("tire_",), "magic_formula": ("tire_", "mf_")}[self.tire]
+        law = TIRE_MODELS[self.tire]
+        used = () if law is None else ("tire_", *law.PARAMS)  # the patch's, and the law's
         why = f"plant.mujoco.tire = {self.tire!r}"
         return {
             f.name: why

@@ -22,7 +22,7 @@ from ... import ops
 from ...errors import ParamError
 from ..ground import ground_of
 from ..timing import whole_steps
-from .contact import TireContact, TyreLaw, check_stiffness
+from .contact import ContactLaw, TireContact, check_stiffness
 from .friction import FrictionSampler
 from .lanes import ArrayLanes, FloatLanes, col
 from .motor import saturate, torque_speed_limit
@@ -99,7 +99,7 @@ class MujocoRobots:
                 if why:
                     raise ParamError("tire_relaxation_x", why, mem.params.tire_relaxation_x)
             mass = np.array([mem.robot.m for mem in members])
-            law = TyreLaw(self.tire, [mem.params for mem in members], spin, mass)
+            law = ContactLaw(self.tire, [mem.params for mem in members], spin, mass)
             self.contact = TireContact(law.member(0) if lone else law, L, self.grounds[0])
         self.friction = FrictionSampler([m.terrain for m in members])
         self.stepper = PeriodStepper(w, L, self.friction, self.contact, physics_dt, self._r)
