@@ -35,6 +35,7 @@ from .config.schema import apply_overrides, convert, parse_set, plain, to_datacl
 from .config.tomlfile import read_toml
 from .control import registry
 from .errors import InputError, WmrWarning
+from .plants.kinds import PLANTS
 from .plants.terrain import Terrain
 from .sensors import SensorParams
 from .types import Pose, RobotParams
@@ -53,19 +54,6 @@ __all__ = [
     "resolve",
     "to_dataclass",
 ]
-
-PLANT_KINDS = ("mujoco", "ideal")
-
-
-def _plant_params_cls(kind: str) -> type:
-    # Imported on use: only the selected plant's module (MuJoCo's, a heavy import) loads.
-    if kind == "mujoco":
-        from .plants.mujoco import MujocoParams
-
-        return MujocoParams
-    from .plants.ideal import IdealPlantParams
-
-    return IdealPlantParams
 
 
 def _reference_params_cls() -> type:
@@ -205,18 +193,18 @@ def _plant(raw: Any, file: str) -> PlantConfig:
     if not isinstance(raw, Mapping):
         raise InputError(f"{file}: plant: expected a table, got {raw!r}")
     raw = dict(raw)
-    sub = {kind: raw.pop(kind, None) for kind in PLANT_KINDS}
+    sub = {kind: raw.pop(kind, None) for kind in PLANTS}
     base = to_dataclass(_PlantBase, raw, "plant", file)
-    if base.kind not in PLANT_KINDS:
+    if base.kind not in PLANTS:
         raise InputError(
-            f"{file}: plant.kind: expected one of: {', '.join(PLANT_KINDS)}, got {base.kind!r}"
+            f"{file}: plant.kind: expected one of: {', '.join(PLANTS)}, got {base.kind!r}"
         )
     params = {}
-    for kind in PLANT_KINDS:
+    for kind, spec in PLANTS.items():
         # Only the selected plant's module must import; the other table is still checked
         # when it is given.
         if kind == base.kind or sub[kind] is not None:
-            params[kind] = to_dataclass(_plant_params_cls(kind), sub[kind], f"plant.{kind}", file)
+            params[kind] = to_dataclass(spec.params_cls(), sub[kind], f"plant.{kind}", file)
         else:
             params[kind] = None
     return PlantConfig(
@@ -318,7 +306,7 @@ def ignored_keys(raw: Mapping[str, Any], s: Scenario) -> dict[str, str]:
         return node if isinstance(node, Mapping) else {}
 
     out: dict[str, str] = {}
-    for kind in PLANT_KINDS:
+    for kind in PLANTS:
         if kind != s.plant.kind:
             out.update(
                 {

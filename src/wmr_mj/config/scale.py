@@ -41,7 +41,9 @@ def trace_bytes(s: Any) -> float:
 
 def physics_steps(s: Any) -> float:
     """Physics steps of a run of ``s``, the MuJoCo plant's settling before ``t = 0`` included."""
-    settle = s.plant.mujoco.settle_time if s.plant.kind == "mujoco" else 0.0
+    from ..plants import plant_kind
+
+    settle = plant_kind(s.plant.kind).settle_time(s)
     return (s.duration + settle) / s.plant.physics_dt
 
 

@@ -1,5 +1,6 @@
 """Plants: the MuJoCo robot on a friction field, and the paper's ideal model.
 
+The kinds are registered by name in :mod:`.kinds` (:data:`PLANTS`).
 :func:`structure_key` tells which scenarios can share one batch; :func:`build_batch` builds the
 :class:`wmr_mj.types.BatchPlant` for them (each member from ``scenario.plant_robot``, at its own
 initial pose, on its own terrain, with its own plant parameters).
@@ -11,6 +12,7 @@ from collections.abc import Hashable, Sequence
 from typing import TYPE_CHECKING
 
 from ..errors import WmrError
+from .kinds import PLANTS, PlantKind, plant_kind, register_plant
 
 if TYPE_CHECKING:
     from ..scenario import Scenario
@@ -20,14 +22,15 @@ if TYPE_CHECKING:
 def structure_key(scenario: Scenario) -> Hashable:
     """What scenarios must share to run in one batch.
 
-    The plant kind, physics and control step, the robot's geometry (``r``, ``b``) and, for
-    MuJoCo, the tyre kind. Everything else (mass, inertia, torque limit, terrain, initial
-    pose, solver and tyre parameters) may differ between members.
+    The plant kind, physics and control step, the robot's geometry (``r``, ``b``) and the
+    kind's own part (:attr:`PlantKind.structure`: for MuJoCo, the tyre kind). Everything else
+    (mass, inertia, torque limit, terrain, initial pose, solver and tyre parameters) may
+    differ between members.
     """
     p = scenario.plant
     robot = scenario.plant_robot
-    tire = p.mujoco.tire if p.kind == "mujoco" else None
-    return (p.kind, p.physics_dt, p.control_dt, robot.r, robot.b, tire)
+    own = plant_kind(p.kind).structure(scenario)
+    return (p.kind, p.physics_dt, p.control_dt, robot.r, robot.b, own)
 
 
 def build_batch(scenarios: Sequence[Scenario]) -> BatchPlant:
@@ -44,20 +47,7 @@ def build_batch(scenarios: Sequence[Scenario]) -> BatchPlant:
     keys = {structure_key(s) for s in scenarios}
     if len(keys) != 1:
         raise WmrError(f"build_batch: scenarios of different structures {sorted(map(str, keys))}")
-    first = scenarios[0].plant
-    if first.kind == "ideal":
-        from .ideal import BatchIdealPlant
-
-        return BatchIdealPlant(
-            [s.plant_robot for s in scenarios],
-            [s.plant.ideal for s in scenarios],
-            first.physics_dt,
-            [s.initial for s in scenarios],
-        )
-    from .mujoco import BatchMujocoPlant, Member
-
-    members = [Member(s.plant_robot, s.terrain, s.plant.mujoco, s.initial) for s in scenarios]
-    return BatchMujocoPlant(members, first.physics_dt, textures=False)  # never rendered
+    return plant_kind(scenarios[0].plant.kind).build_batch(scenarios)
 
 
-__all__ = ["build_batch", "structure_key"]
+__all__ = ["PLANTS", "PlantKind", "build_batch", "plant_kind", "register_plant", "structure_key"]

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-from ..plants import build_batch, structure_key
+from ..plants import build_batch, plant_kind, structure_key
 from ..scenario import Scenario
 from ..types import BatchPlant, Plant
 
@@ -18,16 +18,7 @@ __all__ = ["build_group", "build_plant", "structure_key"]
 
 def build_plant(scenario: Scenario) -> Plant:
     """The scalar plant a scenario names, at its initial pose."""
-    p = scenario.plant
-    if p.kind == "ideal":
-        from ..plants.ideal import IdealPlant
-
-        return IdealPlant(scenario.plant_robot, p.ideal, p.physics_dt, scenario.initial)
-    from ..plants.mujoco import MujocoPlant
-
-    return MujocoPlant(
-        scenario.plant_robot, scenario.terrain, p.mujoco, p.physics_dt, scenario.initial
-    )
+    return plant_kind(scenario.plant.kind).build(scenario)
 
 
 def build_group(scenarios: Sequence[Scenario]) -> tuple[BatchPlant | None, Plant | None]:
