@@ -61,8 +61,14 @@ BAD_INPUTS = [
     (["dry_circle", "--set", "terrain.mu"], "--set 'terrain.mu': expected KEY=VALUE"),
     (
         ["dry_circle", "--set", "terrain.patches[0].mu=0.1"],
-        "KEY[N] indexes a list only in a sweep's --grid",
+        "bundled:dry_circle: terrain.patches[0].mu: terrain.patches is empty; [0] indexes no",
     ),
+    (
+        ["wet_patch", "--set", "terrain.patches[1].mu=0.1"],
+        "terrain.patches[1].mu: terrain.patches has 1 element(s); expected an index below 1",
+    ),
+    (["dry_circle", "--set", "terrain.patches[x].mu=0.1"], "--set 'terrain.patches[x].mu': "),
+    (["dry_circle", "--set", "terrain..mu=0.1"], "expected a dotted key like terrain.mu"),
     (["dry_circle", "--set", "terrain.mu=1 2"], "--set terrain.mu: expected a TOML value"),
     (["dry_circle", "--set", "terrain.mu.x=1"], "terrain.mu is a value, not a table"),
     (["dry_circle", "--bogus-flag"], "unrecognized arguments: --bogus-flag"),

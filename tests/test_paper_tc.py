@@ -9,7 +9,6 @@ import pytest
 
 import wmr_mj
 from wmr_mj.control.traction import PaperTCParams, TractionGuard, paper_family
-from wmr_mj.experiments.grid import point_overrides
 from wmr_mj.types import Measurement, RefSample, RobotParams
 
 DT = 0.002
@@ -196,7 +195,7 @@ def test_on_thinner_ice_the_safeguards_cost_nothing_the_compensation_does():
     # but A(0) fed back (compensate_slip = false) it tracks exactly as uncompensated: no cap
     # binds there. What costs is the compensation of the first 0.1 s of the skid, before the
     # skid angle reaches skid_threshold (docs/paper-tc.md).
-    ov = point_overrides("icy_patch", {}, {"terrain.patches[0].mu": 0.02})
+    ov = {"terrain.patches[0].mu": 0.02}
     s = wmr_mj.load_scenario("icy_patch", ov)
     unc = wmr_mj.simulate(s, "uncompensated").metrics["rms_position_error_m"]
     off = wmr_mj.load_scenario("icy_patch", {**ov, "controller.paper_tc.compensate_slip": False})

@@ -3,6 +3,7 @@ set of numbers whatever the worker count."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import multiprocessing
 import os
@@ -13,6 +14,7 @@ from pathlib import Path
 
 import pytest
 
+from wmr_mj import load_scenario
 from wmr_mj.errors import InputError
 from wmr_mj.experiments import grid, sweep
 from wmr_mj.experiments.cache import Cache, cache_key
@@ -40,12 +42,19 @@ def test_points_are_the_product_with_the_first_axis_slowest():
 
 
 def test_an_indexed_key_changes_one_field_of_one_patch():
-    over = grid.point_overrides("wet_patch", SHORT, {"terrain.patches[0].mu": 0.05})
-    (patch,) = over["terrain.patches"]
-    assert patch == {"shape": "rect", "label": "wet", "mu": 0.05, "x": [1.0, 3.5], "y": [0.0, 5.0]}
     (scenario,) = grid.validate("wet_patch", SHORT, [{"terrain.patches[0].mu": 0.05}])
-    assert scenario.terrain.patches[0].mu == 0.05 and scenario.terrain.patches[0].x == (1.0, 3.5)
+    nominal = load_scenario("wet_patch")
+    assert scenario.terrain.patches == (dataclasses.replace(nominal.terrain.patches[0], mu=0.05),)
     assert scenario.duration == 3.0
+
+
+def test_a_point_applies_after_the_set_overrides_it_follows():
+    circle = {"shape": "circle", "mu": 0.2, "center": [2, 0], "radius": 1}
+    base = {"terrain.patches[0].mu": 0.3, **SHORT, "terrain.patches": [circle]}
+    (s,) = grid.validate("wet_patch", base, [{}])
+    assert s.terrain.patches[0].mu == 0.2  # the later whole list replaces the earlier item
+    (s,) = grid.validate("wet_patch", base, [{"terrain.patches[0].mu": 0.4}])
+    assert s.terrain.patches[0].shape == "circle" and s.terrain.patches[0].mu == 0.4
 
 
 @pytest.mark.parametrize(

@@ -1,9 +1,12 @@
-"""Scenarios: TOML files loaded into frozen dataclasses, with dotted overrides and validation.
+"""Scenarios: TOML files loaded into frozen dataclasses, with key-path overrides and validation.
 
 Every table maps field by field onto a frozen parameter dataclass that has a default for every
 field, so a scenario only states what differs from the defaults. Unknown keys, wrong types and
 out-of-range values raise :class:`~wmr_mj.errors.InputError` with one line naming the file, the
-dotted key and what was expected.
+dotted key and what was expected. Overrides name their keys by key path
+(:mod:`wmr_mj.config.keys`, list items included: ``terrain.patches[0].mu``), whether given to
+:func:`load_scenario` or to :meth:`Scenario.with_overrides` of a loaded scenario; both run
+every load check.
 
 Layout of a scenario file::
 
@@ -31,7 +34,8 @@ from typing import Any
 
 from .config.checks import check_scenario
 from .config.ensemble import EnsembleParams
-from .config.schema import apply_overrides, convert, parse_set, plain, to_dataclass
+from .config.keys import KeyPath, Overrides, Part, apply_overrides, parse_set
+from .config.schema import convert, plain, to_dataclass
 from .config.tomlfile import read_toml
 from .control import registry
 from .errors import InputError, WmrWarning
@@ -41,6 +45,7 @@ from .types import Pose, RobotParams
 
 __all__ = [
     "ControllerConfig",
+    "KeyPath",
     "PlantConfig",
     "Scenario",
     "apply_overrides",
@@ -164,6 +169,75 @@ class Scenario:
         """Parameters of the controller named by ``controller.kind``."""
         return self.controller.params[self.controller.kind]
 
+    def tables(self) -> dict[str, Any]:
+        """The scenario's values as a TOML tree: a file stating every key would load as it.
+
+        Every table the scenario holds is there with every field (None being no key);
+        ``source``, ``true_robot`` and ``member`` are not TOML keys and are not.
+        """
+        out = {k: plain(getattr(self, k)) for k in _TOP_SIMPLE}
+        for k in _TOP_TABLES:
+            if k != "controller" and getattr(self, k) is not None:
+                out[k] = plain(getattr(self, k))
+        out["controller"] = {"kind": self.controller.kind, **plain(self.controller.params)}
+        return out
+
+    def with_overrides(
+        self,
+        overrides: Overrides,
+        where: str | None = None,
+        *,
+        true_robot: RobotParams | None = None,
+        member: int | None = None,
+    ) -> Scenario:
+        """This scenario with ``overrides`` set in its :meth:`tables`, checked as a load is.
+
+        ``s.with_overrides(ov)`` equals ``load_scenario(file, ov)`` where ``s`` was loaded
+        from ``file`` (but that ``s`` holds every table it loaded: overriding ``plant.kind``
+        keeps the other plant's parameters). A key the new settings ignore warns only when
+        ``overrides`` sets it.
+
+        Args:
+            overrides: key paths to values, applied in order (as ``load_scenario``'s:
+                ``{"terrain.patches[0].mu": 0.1, "reference.v": 1.5}``).
+            where: the label errors and warnings start with (default: ``source``, which
+                the result keeps).
+            true_robot: the plant's robot when it differs from ``robot`` (an ensemble
+                member's; not a TOML key); None keeps this scenario's.
+            member: the ensemble member index (not a TOML key); None keeps this scenario's.
+
+        Raises:
+            InputError: a key or value the load checks refuse (``WHERE: KEY: expected ...``).
+            TypeError: ``overrides`` is not a mapping.
+        """
+        if not isinstance(overrides, Mapping):
+            raise TypeError(
+                "with_overrides: overrides: expected a mapping of key paths to values like "
+                f'{{"terrain.mu": 0.3}}, got {type(overrides).__name__} {overrides!r}'
+            )
+        label = self.source if where is None else where
+        tree = self.tables()
+        apply_overrides(tree, overrides, label)
+        out = _build(
+            tree,
+            label,
+            source=self.source,
+            true_robot=self.true_robot if true_robot is None else true_robot,
+            member=self.member if member is None else member,
+        )
+        check_scenario(out, label)
+        touched = {KeyPath.parse(k).parts for k in overrides}
+        ignored = {k: why for k, why in ignored_keys(tree, out).items() if _set_by(k, touched)}
+        if ignored:
+            warnings.warn(f"{label}: {describe_ignored(ignored)}", WmrWarning, stacklevel=2)
+        return out
+
+
+def _set_by(key: str, touched: set[tuple[Part, ...]]) -> bool:
+    """Whether ``key`` or a table it lies in is one of the ``touched`` key paths."""
+    parts = KeyPath.parse(key).parts
+    return any(parts[:n] in touched for n in range(1, len(parts) + 1))
+
 
 # --------------------------------------------------------------------------- finding files
 
@@ -270,13 +344,35 @@ _TOP_TABLES = (
 
 
 def from_dict(
-    raw: Mapping[str, Any], file: str = "<memory>", overrides: Mapping[str, Any] | None = None
+    raw: Mapping[str, Any], file: str = "<memory>", overrides: Overrides | None = None
 ) -> Scenario:
-    """Build a :class:`Scenario` from a raw TOML tree (after applying ``overrides``)."""
+    """Build a :class:`Scenario` from a raw TOML tree (after applying ``overrides``).
+
+    An override indexing a list the tree lacks (``eval_window[1]`` in a file without
+    ``eval_window``) indexes the default list.
+    """
     tree: dict[str, Any] = plain(dict(raw))
     if overrides:
-        apply_overrides(tree, overrides, file)
-    raw = tree
+        apply_overrides(tree, overrides, file, _default_tables)
+    scenario = _build(tree, file)
+    check_scenario(scenario, file)
+    ignored = ignored_keys(tree, scenario)
+    if ignored:
+        warnings.warn(f"{file}: {describe_ignored(ignored)}", WmrWarning, stacklevel=2)
+    return scenario
+
+
+def _build(
+    raw: Mapping[str, Any],
+    file: str,
+    source: str | None = None,
+    true_robot: RobotParams | None = None,
+    member: int = 0,
+) -> Scenario:
+    """The scenario of a TOML tree, each table converted and range checked by its dataclass.
+
+    The checks across tables (:func:`check_scenario`) are the caller's.
+    """
     for key in raw:
         if key not in _TOP_SIMPLE and key not in _TOP_TABLES:
             raise InputError(
@@ -284,7 +380,7 @@ def from_dict(
                 f"{', '.join([*_TOP_SIMPLE, *_TOP_TABLES])}"
             )
     top = {k: convert(raw[k], hint, k, file) for k, hint in _TOP_SIMPLE.items() if k in raw}
-    scenario = Scenario(
+    return Scenario(
         **top,
         plant=_plant(raw.get("plant"), file),
         robot=to_dataclass(RobotParams, raw.get("robot"), "robot", file),
@@ -293,14 +389,16 @@ def from_dict(
         initial=to_dataclass(Pose, raw.get("initial"), "initial", file),
         controller=_controller(raw.get("controller"), file),
         sensors=to_dataclass(SensorParams, raw.get("sensors"), "sensors", file),
-        source=file,
+        source=file if source is None else source,
+        true_robot=true_robot,
         ensemble=to_dataclass(EnsembleParams, raw.get("ensemble"), "ensemble", file),
+        member=member,
     )
-    check_scenario(scenario, file)
-    ignored = ignored_keys(raw, scenario)
-    if ignored:
-        warnings.warn(f"{file}: {describe_ignored(ignored)}", WmrWarning, stacklevel=2)
-    return scenario
+
+
+def _default_tables() -> dict[str, Any]:
+    """The tables of a scenario that states nothing, both plants' included."""
+    return _build({"plant": {"mujoco": {}, "ideal": {}}}, "<defaults>").tables()
 
 
 def ignored_keys(raw: Mapping[str, Any], s: Scenario) -> dict[str, str]:
@@ -349,8 +447,8 @@ def load_scenario(path_or_name: str | Path, overrides: Mapping[str, Any] | None 
 
     Args:
         path_or_name: a ``.toml`` path, or the name of a bundled scenario (``wmr-mj list``).
-        overrides: dotted keys to values, applied before validation with the same meaning as
-            ``--set`` (``{"terrain.mu": 0.3, "terrain.patches": []}``).
+        overrides: key paths to values, applied in order before validation with the same
+            meaning as ``--set`` (``{"terrain.mu": 0.3, "terrain.patches[0].mu": 0.1}``).
 
     Raises:
         InputError: the file is missing or malformed, or a key is unknown or out of range.

@@ -101,14 +101,10 @@ def fmt(value: Any) -> str:
 
 
 def set_overrides(items: Sequence[str] | None) -> dict[str, Any]:
-    """The ``--set KEY=VALUE`` items as a dotted-key mapping (later items win)."""
-    from ..scenario import parse_set
+    """The ``--set KEY=VALUE`` items as a key-path mapping (later items win)."""
+    from ..config.keys import merge, parse_set
 
-    out: dict[str, Any] = {}
-    for item in items or ():
-        key, value = parse_set(item)
-        out[key] = value
-    return out
+    return merge(*(dict([parse_set(item)]) for item in items or ()))
 
 
 def add_override_args(parser: argparse.ArgumentParser, target: str) -> None:
@@ -133,27 +129,19 @@ def add_params_arg(parser: argparse.ArgumentParser) -> None:
     )
 
 
-def _flatten(table: Mapping[str, Any], prefix: str, out: dict[str, Any]) -> None:
-    for key, value in table.items():
-        dotted = f"{prefix}{key}"
-        if isinstance(value, Mapping) and value:
-            _flatten(value, f"{dotted}.", out)
-        else:
-            out[dotted] = value
-
-
 def params_overlay(path: str) -> dict[str, Any]:
-    """A ``--params`` file as dotted keys to values (tables flattened, arrays kept whole).
+    """A ``--params`` file as key paths to values (tables flattened, arrays kept whole).
+
+    A quoted key such as ``"terrain.patches[0].mu"`` is a key path.
 
     Raises:
-        InputError: the file cannot be read or is not TOML (naming the file).
+        InputError: the file cannot be read, is not TOML or holds a key that is no key path
+            (naming the file).
     """
+    from ..config.keys import flatten
     from ..config.tomlfile import read_toml
 
-    raw = read_toml(path, f"--params {path}")
-    out: dict[str, Any] = {}
-    _flatten(raw, "", out)
-    return out
+    return flatten(read_toml(path, f"--params {path}"), f"--params {path}:")
 
 
 def scenario_overrides(args: argparse.Namespace, refs: Sequence[str]) -> dict[str, Any]:
@@ -165,9 +153,9 @@ def scenario_overrides(args: argparse.Namespace, refs: Sequence[str]) -> dict[st
     Raises:
         InputError: a file that cannot be read, is not TOML, or that a scenario refuses.
     """
+    from ..config.keys import merge
     from ..scenario import load_scenario
 
-    merged: dict[str, Any] = {}
     sources = [params_overlay(p) for p in getattr(args, "params", None) or ()]
     for path, overlay in zip(getattr(args, "params", None) or (), sources, strict=True):
         for ref in refs:
@@ -175,11 +163,7 @@ def scenario_overrides(args: argparse.Namespace, refs: Sequence[str]) -> dict[st
                 load_scenario(ref, overlay)
             except InputError as exc:
                 raise InputError(f"--params {path}: {exc}") from None
-    for source in [*sources, set_overrides(getattr(args, "set", None))]:
-        for key, value in source.items():
-            merged.pop(key, None)  # later sources win and apply later
-            merged[key] = value
-    return merged
+    return merge(*sources, set_overrides(getattr(args, "set", None)))
 
 
 @contextlib.contextmanager

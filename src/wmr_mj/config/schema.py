@@ -1,4 +1,4 @@
-"""TOML trees onto frozen dataclasses: types checked field by field, dotted overrides.
+"""TOML trees onto frozen dataclasses and back: types checked field by field.
 
 Every number that enters through a ``float`` field must be finite; the few keys where
 infinity means something are listed in :data:`INFINITE_ALLOWED`. Errors are
@@ -9,9 +9,8 @@ expected.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
-import re
-import tomllib
 import types
 import typing
 from collections.abc import Mapping
@@ -30,59 +29,28 @@ and far beyond it the products the physics takes overflow (a radius of 1e154 m d
 UNBOUNDED = frozenset({"seed"})
 """Dotted keys whose integer may exceed :data:`MAX_MAGNITUDE`."""
 
-_BARE = re.compile(r"^[A-Za-z_][A-Za-z0-9_\-]*$")
-_KEY = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)*$")
-
-
-def parse_set(text: str) -> tuple[str, Any]:
-    """Parse one ``--set KEY=VALUE``: a dotted key and a TOML value (a bare word is a string)."""
-    key, sep, raw = text.partition("=")
-    key = key.strip()
-    if sep and "[" in key:
-        raise InputError(
-            f"--set {text!r}: KEY[N] indexes a list only in a sweep's --grid; --set replaces the "
-            "whole list (terrain.patches=[{...}, ...])"
-        )
-    if not sep or not _KEY.match(key):
-        raise InputError(f"--set {text!r}: expected KEY=VALUE with a dotted KEY like terrain.mu")
-    raw = raw.strip()
-    try:
-        value = tomllib.loads(f"v = {raw}")["v"]
-    except tomllib.TOMLDecodeError:
-        if _BARE.match(raw):
-            return key, raw
-        raise InputError(
-            f'--set {key}: expected a TOML value (number, true/false, "string", [list], '
-            f"{{table}}), got {raw!r}"
-        ) from None
-    return key, value
-
-
-def apply_overrides(raw: dict[str, Any], overrides: Mapping[str, Any], file: str) -> None:
-    """Set each dotted key of ``overrides`` in the raw TOML tree ``raw`` (in place)."""
-    for key, value in overrides.items():
-        if not isinstance(key, str) or not _KEY.match(key):
-            raise InputError(f"{file}: override {key!r}: expected a dotted key like terrain.mu")
-        parts = key.split(".")
-        node = raw
-        for depth, part in enumerate(parts[:-1]):
-            child = node.setdefault(part, {})
-            if not isinstance(child, dict):
-                where = ".".join(parts[: depth + 1])
-                raise InputError(f"{file}: override {key}: {where} is a value, not a table")
-            node = child
-        node[parts[-1]] = plain(value)
-
 
 def plain(value: Any) -> Any:
-    """Python override values in the shape TOML would give (tuples become lists)."""
+    """A Python value in the shape TOML would give, copied.
+
+    Tuples become lists, mappings dicts, a parameter dataclass the table
+    :func:`to_dataclass` builds it from (its fields that are set: None is no key).
+    """
     if isinstance(value, tuple | list):
         return [plain(v) for v in value]
     if isinstance(value, Mapping):
         return {k: plain(v) for k, v in value.items()}
     if dataclasses.is_dataclass(value) and not isinstance(value, type):
-        return {f.name: plain(getattr(value, f.name)) for f in dataclasses.fields(value)}
+        fields = [f.name for f in dataclasses.fields(value) if f.init]
+        return {k: plain(getattr(value, k)) for k in fields if getattr(value, k) is not None}
     return value
+
+
+@functools.cache
+def _hints(cls: type) -> dict[str, Any]:
+    # Resolving the string annotations costs more than the rest of a load; classes do not
+    # change once defined.
+    return typing.get_type_hints(cls)
 
 
 _TYPE_NAMES = {bool: "true or false", str: "a string"}
@@ -170,7 +138,7 @@ def to_dataclass(cls: type, table: Any, where: str, file: str) -> Any:
     prefix = f"{where}." if where else ""
     if not isinstance(table, Mapping):
         raise InputError(f"{file}: {where}: expected a table, got {table!r}")
-    hints = typing.get_type_hints(cls)
+    hints = _hints(cls)
     fields = {f.name: f for f in dataclasses.fields(cls) if f.init}
     unknown = [k for k in table if k not in fields]
     if unknown:

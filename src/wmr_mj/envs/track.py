@@ -31,9 +31,7 @@ RENDER_MODES = ("rgb_array", "human")
 def load(scenario: str | Scenario, overrides: Mapping[str, Any] | None) -> Scenario:
     """The scenario by name, path or object, with ``overrides`` (dotted keys) applied."""
     if isinstance(scenario, Scenario):
-        if overrides:
-            raise InputError("Track-v0: overrides: expected none with a Scenario object")
-        return scenario
+        return scenario.with_overrides(overrides) if overrides else scenario
     return load_scenario(scenario, overrides)
 
 

@@ -5,7 +5,9 @@ seeded by ``numpy.random.SeedSequence(scenario.seed, spawn_key=(k,))`` alone, so
 controller meets the same members (a paired design) and one member can be rebuilt without
 the others (``wmr-mj run SCENARIO --member K``). The draws come in a fixed order whatever
 the standard deviations are, so switching one perturbation off leaves the others' draws
-unchanged.
+unchanged. The drawn values are overrides of the nominal scenario's keys
+(``initial.x``, ``terrain.patches[0].mu``, ...), applied and checked by
+:meth:`~wmr_mj.scenario.Scenario.with_overrides` as any override is.
 
 What a member perturbs (the ``[ensemble]`` table,
 :class:`~wmr_mj.config.ensemble.EnsembleParams`): the initial
@@ -18,15 +20,13 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..config.checks import check_scenario
 from ..config.ensemble import MAX_MEMBERS
 from ..errors import ArgumentError, InputError
-from ..plants.terrain import Patch, Terrain
-from ..types import Pose
+from ..plants.terrain import Patch
 
 if TYPE_CHECKING:
     from ..scenario import Scenario
@@ -35,16 +35,17 @@ _BASE_DRAWS = 6
 """Standard normals every member draws first: x, y, theta, base mu, mass, inertia."""
 
 
-def _shift(patch: Patch, dx: float, dy: float) -> Patch:
-    """``patch`` moved by ``(dx, dy)`` m (a strip only across its band)."""
-
-    def moved(interval: tuple[float, float] | None, d: float) -> tuple[float, float] | None:
-        return None if interval is None else (interval[0] + d, interval[1] + d)
-
+def _shift(i: int, patch: Patch, dx: float, dy: float) -> dict[str, Any]:
+    """The overrides moving patch ``i`` by ``(dx, dy)`` m (a strip only across its band)."""
+    key = f"terrain.patches[{i}]"
     if patch.shape == "circle":
         cx, cy = patch.center  # type: ignore[misc]
-        return dataclasses.replace(patch, center=(cx + dx, cy + dy))
-    return dataclasses.replace(patch, x=moved(patch.x, dx), y=moved(patch.y, dy))
+        return {f"{key}.center": (cx + dx, cy + dy)}
+    out: dict[str, Any] = {}
+    for axis, interval, d in (("x", patch.x, dx), ("y", patch.y, dy)):
+        if interval is not None:
+            out[f"{key}.{axis}"] = (interval[0] + d, interval[1] + d)
+    return out
 
 
 def member(scenario: Scenario, k: int) -> Scenario:
@@ -75,19 +76,17 @@ def member(scenario: Scenario, k: int) -> Scenario:
     sensor_seed = int(rng.integers(0, 2**31 - 1))
     patch_z = rng.standard_normal((len(scenario.terrain.patches), 3)).tolist()
     init = scenario.initial
-    initial = Pose(
-        init.x + p.initial_x_sd * z[0],
-        init.y + p.initial_y_sd * z[1],
-        init.theta + p.initial_theta_sd * z[2],
-    )
-    patches = tuple(
-        dataclasses.replace(
-            _shift(patch, p.patch_shift_sd * pz[1], p.patch_shift_sd * pz[2]),
-            mu=patch.mu * math.exp(p.patch_mu_sd * pz[0]),
-        )
-        for patch, pz in zip(scenario.terrain.patches, patch_z, strict=True)
-    )
-    terrain = Terrain(scenario.terrain.mu * math.exp(p.mu_sd * z[3]), patches)
+    drawn: dict[str, Any] = {
+        "initial.x": init.x + p.initial_x_sd * z[0],
+        "initial.y": init.y + p.initial_y_sd * z[1],
+        "initial.theta": init.theta + p.initial_theta_sd * z[2],
+        "terrain.mu": scenario.terrain.mu * math.exp(p.mu_sd * z[3]),
+    }
+    for i, (patch, pz) in enumerate(zip(scenario.terrain.patches, patch_z, strict=True)):
+        drawn.update(_shift(i, patch, p.patch_shift_sd * pz[1], p.patch_shift_sd * pz[2]))
+        drawn[f"terrain.patches[{i}].mu"] = patch.mu * math.exp(p.patch_mu_sd * pz[0])
+    if p.sensor_seed:
+        drawn["seed"] = sensor_seed
     true_robot = scenario.true_robot
     if p.mass_sd or p.inertia_sd:
         nominal = scenario.plant_robot
@@ -96,16 +95,9 @@ def member(scenario: Scenario, k: int) -> Scenario:
             m=nominal.m * math.exp(p.mass_sd * z[4]),
             I=nominal.I * math.exp(p.inertia_sd * z[5]),
         )
-    drawn = dataclasses.replace(
-        scenario,
-        initial=initial,
-        terrain=terrain,
-        true_robot=true_robot,
-        seed=sensor_seed if p.sensor_seed else scenario.seed,
-        member=k,
+    return scenario.with_overrides(
+        drawn, f"{scenario.source}: member {k}", true_robot=true_robot, member=k
     )
-    check_scenario(drawn, f"{scenario.source}: member {k}")
-    return drawn
 
 
 def ensemble(scenario: Scenario, members: int | None = None) -> list[Scenario]:

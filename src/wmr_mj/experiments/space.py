@@ -2,8 +2,9 @@
 
 A SPEC is ``LOW:HIGH`` (uniform), ``log:LOW:HIGH`` (log-uniform), ``int:LOW:HIGH`` (integers,
 both ends included) or ``A,B,C`` (choices, each a TOML value; a bare word is a string, as
-with ``--set``). KEY is any dotted key ``--set`` takes; a key without a dot names a parameter
-of the controller being tuned (``k1`` is ``controller.paper.k1`` when tuning ``paper``).
+with ``--set``). KEY is any key path ``--set`` takes (list items included:
+``terrain.patches[0].mu``); a lone name is a parameter of the controller being tuned (``k1``
+is ``controller.paper.k1`` when tuning ``paper``).
 Without ``--space`` a controller's own declared space is used: the ``TUNABLE`` mapping beside
 its parameter dataclass (:attr:`wmr_mj.control.ControllerSpec.tunable`).
 
@@ -16,11 +17,11 @@ study's trial 0.
 from __future__ import annotations
 
 import math
-import tomllib
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
+from ..config.keys import KeyPath, parse_value
 from ..errors import InputError
 
 if TYPE_CHECKING:
@@ -68,22 +69,8 @@ class Dimension:
         return FloatDistribution(float(self.low), float(self.high), log=self.kind == "log")  # type: ignore[arg-type]
 
 
-def _toml_value(text: str, where: str) -> Any:
-    text = text.strip()
-    try:
-        return tomllib.loads(f"v = {text}")["v"]
-    except tomllib.TOMLDecodeError:
-        if (
-            text
-            and (text[0].isalpha() or text[0] == "_")
-            and all(c.isalnum() or c in "_-" for c in text)
-        ):
-            return text
-        raise InputError(f"{where}: expected a TOML value, got {text!r}") from None
-
-
 def _number(text: str, where: str, integer: bool = False) -> float | int:
-    value = _toml_value(text, where)
+    value = parse_value(text, where)
     ok = isinstance(value, int | float) and not isinstance(value, bool)
     if ok and integer:
         ok = isinstance(value, int)
@@ -102,7 +89,7 @@ def parse_spec(key: str, spec: str, where: str = "--space") -> Dimension:
     at = f"{where} {key}={spec}"
     parts = spec.split(":")
     if "," in spec and len(parts) == 1:
-        choices = tuple(_toml_value(p, at) for p in spec.split(","))
+        choices = tuple(parse_value(p, at) for p in spec.split(","))
         for c in choices:
             if isinstance(c, float) and not math.isfinite(c):
                 raise InputError(f"{at}: expected finite choices, got {c!r}")
@@ -134,22 +121,23 @@ def full_key(key: str, controller: str, fields: Sequence[str], where: str = "--s
         InputError: a bare name that is not a parameter of ``controller``, or a key in another
             controller's table (it would not change the controller being tuned).
     """
-    if "." not in key:
+    path = KeyPath.parse(key, where)
+    parts = path.parts
+    if len(parts) == 1:
         if key not in fields:
             raise InputError(
                 f"{where} {key}: not a parameter of {controller}; expected one of: "
                 f"{', '.join(fields)} (or a dotted key like terrain.mu)"
             )
         return f"controller.{controller}.{key}"
-    parts = key.split(".")
-    if parts[0] == "controller" and len(parts) > 1 and parts[1] not in (controller, "kind"):
+    if parts[0] == "controller" and parts[1] not in (controller, "kind"):
         raise InputError(
             f"{where} {key}: a parameter of {parts[1]}, not of the controller tuned "
             f"({controller}); expected controller.{controller}.KEY"
         )
-    if parts[:2] == ["controller", "kind"]:
+    if parts[:2] == ("controller", "kind"):
         raise InputError(f"{where} {key}: the controller is --controller, not a tuned key")
-    return key
+    return str(path)
 
 
 def parse_space(
@@ -225,16 +213,11 @@ def check_space(
 
 
 def _loaded(scenario: Scenario, key: str) -> Any:
-    """The value a dotted key has in a loaded scenario (None if it cannot be read back)."""
-    node: Any = scenario
-    for part in key.split("."):
-        if node is scenario.controller and part != "kind":
-            node = scenario.controller.params.get(part)
-        else:
-            node = getattr(node, part, None)
-        if node is None:
-            return None
-    return node
+    """The value a key has in a loaded scenario (None if it cannot be read back)."""
+    try:
+        return KeyPath.parse(key).get(scenario.tables())
+    except InputError:
+        return None
 
 
 def loaded_point(scenarios: Sequence[Scenario], dims: Sequence[Dimension]) -> dict[str, Any]:

@@ -18,6 +18,7 @@ from typing import Any
 
 import numpy as np
 
+from ..config.keys import toml_key
 from . import statistics
 
 
@@ -140,7 +141,7 @@ def overlay(data: Mapping[str, Any], command: str, version: str) -> str:
         f"# best objective: {best['objective']:.6g} (1.0: the parameters as loaded)",
         f"# {data['held_out_line']}",
     ]
-    body = [f"{k} = {_toml(v)}" for k, v in best["params"].items()]
+    body = [f"{toml_key(k)} = {_toml(v)}" for k, v in best["params"].items()]
     return "\n".join(head + body) + "\n"
 
 
