@@ -127,3 +127,12 @@ def test_bad_input() -> None:
     env = gym.make(ENV_ID, scenario="wet_patch", overrides=SHORT)
     with pytest.raises(wmr_mj.InputError, match="member"):
         env.reset(options={"member": -1})
+
+
+def test_a_scenario_object_takes_overrides_as_a_name_does() -> None:
+    s = wmr_mj.load_scenario("wet_patch")
+    over = {**SHORT, "terrain.patches[0].mu": 0.05}
+    env = gym.make(ENV_ID, scenario=s, overrides=over)
+    assert env.unwrapped.scenario == wmr_mj.load_scenario("wet_patch", over)
+    with pytest.raises(wmr_mj.InputError, match=r"^bundled:wet_patch: terrain.patches\[3\]"):
+        gym.make(ENV_ID, scenario=s, overrides={"terrain.patches[3].mu": 0.1})

@@ -113,7 +113,8 @@ def add_override_args(parser: argparse.ArgumentParser, target: str) -> None:
         "--set",
         action="append",
         metavar="KEY=VALUE",
-        help=f"override a key of {target}, value in TOML syntax (repeatable)",
+        help=f"override a key of {target} (terrain.mu, terrain.patches[0].mu), value in TOML "
+        "syntax (repeatable)",
     )
     add_params_arg(parser)
 
