@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import math
 import os
-import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from importlib import resources
@@ -34,11 +33,12 @@ from typing import Any
 
 from .config.checks import check_scenario
 from .config.ensemble import EnsembleParams
-from .config.keys import KeyPath, Overrides, Part, apply_overrides, parse_set
+from .config.ignored import warn_ignored
+from .config.keys import KeyPath, Overrides, apply_overrides, parse_set
 from .config.schema import convert, plain, to_dataclass
 from .config.tomlfile import read_toml
 from .control import registry
-from .errors import InputError, WmrWarning
+from .errors import InputError
 from .plants.terrain import Terrain
 from .sensors import SensorParams
 from .types import Pose, RobotParams
@@ -226,17 +226,8 @@ class Scenario:
             member=self.member if member is None else member,
         )
         check_scenario(out, label)
-        touched = {KeyPath.parse(k).parts for k in overrides}
-        ignored = {k: why for k, why in ignored_keys(tree, out).items() if _set_by(k, touched)}
-        if ignored:
-            warnings.warn(f"{label}: {describe_ignored(ignored)}", WmrWarning, stacklevel=2)
+        warn_ignored(tree, out, label, only=list(overrides))
         return out
-
-
-def _set_by(key: str, touched: set[tuple[Part, ...]]) -> bool:
-    """Whether ``key`` or a table it lies in is one of the ``touched`` key paths."""
-    parts = KeyPath.parse(key).parts
-    return any(parts[:n] in touched for n in range(1, len(parts) + 1))
 
 
 # --------------------------------------------------------------------------- finding files
@@ -356,9 +347,7 @@ def from_dict(
         apply_overrides(tree, overrides, file, _default_tables)
     scenario = _build(tree, file)
     check_scenario(scenario, file)
-    ignored = ignored_keys(tree, scenario)
-    if ignored:
-        warnings.warn(f"{file}: {describe_ignored(ignored)}", WmrWarning, stacklevel=2)
+    warn_ignored(tree, scenario, file)
     return scenario
 
 
@@ -399,47 +388,6 @@ def _build(
 def _default_tables() -> dict[str, Any]:
     """The tables of a scenario that states nothing, both plants' included."""
     return _build({"plant": {"mujoco": {}, "ideal": {}}}, "<defaults>").tables()
-
-
-def ignored_keys(raw: Mapping[str, Any], s: Scenario) -> dict[str, str]:
-    """The dotted keys of the TOML tree ``raw`` that ``s``'s settings leave unused, with why.
-
-    The other plant's table (``[plant.ideal]`` under ``plant.kind = "mujoco"``), tyre
-    parameters the chosen tyre does not use, and reference keys of another kind; each table
-    says what it ignores (``MujocoParams.ignored``, ``ReferenceParams.ignored``).
-    """
-
-    def table(*path: str) -> Mapping[str, Any]:
-        node: Any = raw
-        for part in path:
-            node = node.get(part) if isinstance(node, Mapping) else None
-        return node if isinstance(node, Mapping) else {}
-
-    out: dict[str, str] = {}
-    for kind in PLANT_KINDS:
-        if kind != s.plant.kind:
-            out.update(
-                {
-                    f"plant.{kind}.{k}": f"plant.kind = {s.plant.kind!r}"
-                    for k in table("plant", kind)
-                }
-            )
-    chosen = [("reference", s.reference)]
-    if s.plant.kind == "mujoco":
-        chosen.append(("plant.mujoco", s.plant.mujoco))
-    for path, params in chosen:
-        unused = params.ignored()
-        out.update({f"{path}.{k}": unused[k] for k in table(*path.split(".")) if k in unused})
-    return out
-
-
-def describe_ignored(ignored: Mapping[str, str]) -> str:
-    """One line listing ``ignored`` keys, grouped by the setting that leaves them out."""
-    by_why: dict[str, list[str]] = {}
-    for key, why in ignored.items():
-        by_why.setdefault(why, []).append(key)
-    groups = [f"{', '.join(keys)} (unused with {why})" for why, keys in by_why.items()]
-    return f"ignored key{'s' if len(ignored) > 1 else ''}: " + "; ".join(groups)
 
 
 def load_scenario(path_or_name: str | Path, overrides: Mapping[str, Any] | None = None) -> Scenario:
