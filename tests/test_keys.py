@@ -125,6 +125,20 @@ def test_set_takes_list_items_and_changes_no_other():
     }
 
 
+def test_getting_a_key_that_is_not_there_names_what_is():
+    tables = load_scenario("wet_patch").tables()
+    assert KeyPath.parse("terrain.patches[0].x[1]").get(tables) == 3.5
+    with pytest.raises(
+        InputError,
+        match=r"^t: terrain.nope: terrain.nope is not set; expected one of: mu, patches",
+    ):
+        KeyPath.parse("terrain.nope").get(tables, "t")
+    with pytest.raises(
+        InputError, match=r"terrain.patches\[0\].x\[2\]: terrain.patches\[0\].x has 2"
+    ):
+        KeyPath.parse("terrain.patches[0].x[2]").get(tables)
+
+
 def test_an_index_into_a_list_the_file_lacks_indexes_the_default():
     assert from_dict({}, "f", {"eval_window[1]": 4.0}).eval_window == (0.0, 4.0)
 

@@ -110,9 +110,13 @@ class KeyPath:
         """
         node = tree
         for depth in range(len(self.parts)):
-            node = self._child(node, depth, where)
-            if node is None:
-                raise InputError(f"{_at(where, self)}: {_text(self.parts[: depth + 1])} is not set")
+            child = self._child(node, depth, where)
+            if child is None:
+                raise InputError(
+                    f"{_at(where, self)}: {_text(self.parts[: depth + 1])} is not set; expected "
+                    f"one of: {', '.join(node) or '(none)'}"
+                )
+            node = child
         return node
 
     def set(
