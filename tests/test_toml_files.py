@@ -16,7 +16,7 @@ import wmr_mj
 from wmr_mj.cli import main
 from wmr_mj.cli.common import params_overlay
 from wmr_mj.errors import InputError
-from wmr_mj.experiments.grid import point_overrides
+from wmr_mj.experiments.grid import validate
 from wmr_mj.experiments.suites import load_suite
 
 BAD = {
@@ -77,7 +77,7 @@ def test_every_entry_point_refuses_a_file_that_is_not_toml_text(bad_file):
         "load_scenario str": lambda: wmr_mj.load_scenario(str(f)),
         "load_suite": lambda: load_suite("ci", f),
         "params_overlay": lambda: params_overlay(str(f)),
-        "point_overrides": lambda: point_overrides(str(f), {}, {"terrain.patches[0].mu": 0.1}),
+        "grid validate": lambda: validate(str(f), {}, [{"terrain.patches[0].mu": 0.1}]),
     }
     for name, call in calls.items():
         with pytest.raises(InputError) as info:
