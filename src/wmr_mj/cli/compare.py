@@ -106,6 +106,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
     inputs = [resolve(ref)[0] for ref in refs[: len(scenarios)]] + [suites_path or suites_file()]
     inputs += [resolve_family(f)[0] for f in family_refs] + [resolve(b)[0] for b in bases]
     pays = pays_request(args, families, controllers)
+    bags = _bag_files(args.bag, names, controllers)
     report, json_path, plot, *_ = check_outputs(
         [
             ("--report", args.report),
@@ -113,6 +114,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
             ("--plot", args.plot),
             *rrds,
             *[("--plots", p) for p in (pays.paths if pays else ())],
+            *[("--bag", p) for p in bags.values()],
         ],
         inputs,
     )
@@ -136,7 +138,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
                 engine=LocalEngine(args.workers),
                 chunk=args.chunk,
                 paths=rrd is not None,
-                keep_nominal=rrd is not None or live is not None or camera is not None,
+                keep_nominal=any(o is not None for o in (rrd, live, camera)) or bool(bags),
                 on_done=lambda done, total: bar(done / total),
                 watch=(lambda s, c: [watchers[(s.name, c)]]) if watchers else None,
             )
@@ -145,6 +147,12 @@ def cmd_compare(args: argparse.Namespace) -> int:
                 if (name, c) in watchers:
                     watchers[(name, c)].finish(ms[0].run)
         paths = (report, json_path, plot, rrd)
+        if bags:
+            from ..sim.bag import write_bag
+
+            for (name, c), path in bags.items():
+                write_bag(path, runs[name][c][0].run)
+            print(f"bags: {len(bags)} in {args.bag} (SCENARIO_CONTROLLER.mcap)", file=sys.stderr)
         code = _outputs(suite, refs, runs, paths, camera, live, session, families)
         if pays is not None:
             pays.write(runs)
@@ -219,6 +227,22 @@ def _outputs(
         print(f"compare: members diverged: {where}", file=sys.stderr)
         return EXIT_FAILED
     return EXIT_OK
+
+
+def _bag_files(folder: str | None, names: list[str], controllers: list[str]) -> dict[Any, Path]:
+    """``(scenario, controller)`` -> ``FOLDER/SCENARIO_CONTROLLER.mcap``, the nominal member's bag.
+
+    Raises:
+        InputError: the ros extra is missing or ``folder`` cannot be one.
+    """
+    if folder is None:
+        return {}
+    from ..sim.bag import require_ros
+    from .common import check_folder
+
+    require_ros("--bag")
+    out = check_folder("--bag", folder)
+    return {(n, c): out / f"{n}_{c}.mcap" for n in names for c in controllers}
 
 
 def _live(
@@ -314,6 +338,12 @@ def add_compare_parser(sub: Any) -> None:
         "--baseline",
         metavar="NAME",
         help="with --plots: the controller the others are paired against (default: uncompensated)",
+    )
+    p.add_argument(
+        "--bag",
+        metavar="DIR",
+        help="a ROS 2 bag of each scenario's nominal member a controller: "
+        "DIR/SCENARIO_CONTROLLER.mcap (ros extra)",
     )
     from .watch import add_watch_args
 

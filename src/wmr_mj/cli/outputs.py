@@ -83,6 +83,39 @@ def check_folder(label: str, path: str | Path) -> Path:
     return Path(text)
 
 
+def check_bag(label: str, path: str | Path | None, others: Sequence[Output] = ()) -> Output:
+    """Check a ROS bag target (``--bag``): ``PATH.mcap``, or a rosbag2 folder ``PATH``.
+
+    A folder is the bag's alone (it is replaced as a whole): none of ``others``, the
+    command's other outputs, may lie inside it.
+
+    Returns:
+        The ``(label, path)`` for :func:`check_outputs` of a ``.mcap`` file (checked there with
+        the other outputs); ``(label, None)`` for a folder (checked here) or no bag.
+
+    Raises:
+        InputError: another suffix, the ros extra missing, or a folder that cannot be a bag.
+    """
+    if path is None:
+        return (label, None)
+    from ..sim.bag import bag_kind, check_bag_folder, require_ros
+
+    kind = bag_kind(label, path)
+    require_ros(label)
+    if kind == "mcap":
+        return (label, path)
+    check_folder(label, path)
+    check_bag_folder(label, path)
+    folder = resolved(path)
+    for other_label, other in others:
+        if other is not None and folder in resolved(other).parents:
+            raise InputError(
+                f"{label} {os.fspath(path)}: would hold the file of {other_label}; "
+                "expected a folder of the bag alone"
+            )
+    return (label, None)
+
+
 def _check_file(label: str, text: str) -> Path:
     _check_text(label, text)
     if text.endswith(("/", os.sep)) or (os.altsep and text.endswith(os.altsep)):

@@ -39,7 +39,7 @@ from typing import Any
 
 import numpy as np
 
-from ..config.schema import read_toml
+from ..config.tomlfile import read_toml
 from ..errors import InputError
 from ..reference import make_reference
 from ..scenario import Scenario, load_scenario

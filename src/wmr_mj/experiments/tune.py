@@ -54,14 +54,9 @@ from .engine import CHUNK, Engine, LocalEngine, check_memory, chunks
 from .ensemble import MAX_MEMBERS
 from .results import SUMMARY_METRICS, Chunk, compare_results, simulate_chunk
 from .space import Dimension, check_space, loaded_point, parse_space
-from .study import SAMPLERS
 from .training import TUNING_OFFSET, Target, judging_set, nominal, tuning_set
+from .tune_defaults import GENERATION, JUDGE_MEMBERS, SAMPLERS
 from .tune_report import held_out_line
-
-GENERATION = 8
-"""Trials asked at once (one engine job); fixed by the command, never by the workers."""
-JUDGE_MEMBERS = 16
-"""Judging members a scenario by default (the ``ci`` suite's ensemble)."""
 
 assert TUNING_OFFSET > MAX_MEMBERS
 

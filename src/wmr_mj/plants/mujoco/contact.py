@@ -21,79 +21,66 @@ import numpy as np
 from ... import ops
 from ...ops import Value
 from .. import tire
+from ..ground import Ground
 from .lanes import col
 from .params import SLIP_GUARD, MujocoParams
 from .state import BodyState
 
 
-class TyreLaw:
-    """A tyre model's parameters and laws, for B members ((B, 1) arrays) or one (floats).
+class ContactLaw:
+    """A tyre model's law and its contact patch, for B members ((B, 1) arrays) or one (floats).
 
     Args:
-        kind: ``"fiala"`` or ``"magic_formula"``.
+        law: the force law (:data:`wmr_mj.plants.tire.TIRE_MODELS`: ``"fiala"``,
+            ``"magic_formula"``).
         params: each member's settings.
         spin_mass: each member's wheel spin inertia at its rim, ``J / r^2``, (B,) kg.
         mass: each member's total mass, (B,) kg.
+
+    Attributes:
+        law: the :class:`~wmr_mj.plants.tire.TyreLaw` on the members' parameters.
+        force, utilisation, hold: its methods.
+        sig_x, sig_y: relaxation lengths, m.
+        damp_x, damp_y: the patch's damping without its ``sqrt(F_z)`` factor.
     """
 
     def __init__(
         self,
-        kind: str,
+        law: str,
         params: Sequence[MujocoParams],
         spin_mass: np.ndarray,
         mass: np.ndarray,
     ) -> None:
-        self.kind = kind
-
         def column(key: str) -> np.ndarray:
             return np.array([[getattr(p, key)] for p in params], dtype=float)
 
-        self.c_k, self.c_a = column("tire_slip_stiffness"), column("tire_cornering_stiffness")
+        cls = tire.TIRE_MODELS[law]
+        if cls is None:
+            raise ValueError(f"{law!r} is MuJoCo's own contact, not a tyre law")
+        self._bind(cls(*map(column, cls.PARAMS)))
+        c_k, c_a = column("tire_slip_stiffness"), column("tire_cornering_stiffness")
         self.sig_x, self.sig_y = column("tire_relaxation_x"), column("tire_relaxation_y")
         zeta = column("tire_damping_ratio")
         # Critical damping 2 sqrt(k m_eff) with k = c F_z / sigma: the sqrt(F_z)-free part.
-        self.damp_x = 2.0 * zeta * np.sqrt(self.c_k / self.sig_x * spin_mass[:, None])
-        self.damp_y = 2.0 * zeta * np.sqrt(self.c_a / self.sig_y * 0.5 * mass[:, None])
-        self.C_x, self.E_x = column("mf_C_x"), column("mf_E_x")
-        self.C_y, self.E_y = column("mf_C_y"), column("mf_E_y")
-        self.peak_args: tuple[Any, Any] = tire.mf_peak_args(self.C_x, self.E_x, self.C_y, self.E_y)
+        self.damp_x: Any = 2.0 * zeta * np.sqrt(c_k / self.sig_x * spin_mass[:, None])
+        self.damp_y: Any = 2.0 * zeta * np.sqrt(c_a / self.sig_y * 0.5 * mass[:, None])
 
-    def member(self, i: int) -> TyreLaw:
+    def _bind(self, law: tire.TyreLaw) -> None:
+        # Bound methods as attributes: the patch step calls them without a further frame.
+        self.law = law
+        self.force, self.utilisation, self.hold = law.force, law.utilisation, law.hold
+
+    def member(self, i: int) -> ContactLaw:
         """Member ``i``'s law on floats (a lone run's wheels), the same numbers as its row."""
         one = copy.copy(self)
-        for key, value in vars(self).items():
-            if isinstance(value, np.ndarray):
-                setattr(one, key, float(value[i, 0]))
-        one.peak_args = (float(self.peak_args[0][i, 0]), float(self.peak_args[1][i, 0]))
+        for key in ("sig_x", "sig_y", "damp_x", "damp_y"):
+            setattr(one, key, float(getattr(self, key)[i, 0]))
+        one._bind(self.law.member(i))
         return one
-
-    def force(self, kappa: Value, alpha: Value, fz: Value, mu: Value) -> tuple[Value, Value]:
-        """The law's ``(F_x, F_y)``, N, at slip ratio ``kappa`` and slip angle ``alpha`` (rad)."""
-        if self.kind == "fiala":
-            return tire.fiala(kappa, alpha, fz, mu, self.c_k, self.c_a)
-        return tire.magic_formula(
-            kappa, alpha, fz, mu, self.c_k, self.c_a, self.C_x, self.E_x, self.C_y, self.E_y,
-            self.peak_args,
-        )  # fmt: skip
-
-    def utilisation(self, kappa: Value, alpha: Value, mu: Value) -> Value:
-        """The law's normalised combined slip, 1 at its peak."""
-        if self.kind == "fiala":
-            return tire.fiala_utilisation(kappa, alpha, mu, self.c_k, self.c_a)
-        return tire.mf_utilisation(
-            kappa, alpha, mu, self.c_k, self.c_a, self.C_x, self.E_x, self.C_y, self.E_y,
-            self.peak_args,
-        )  # fmt: skip
-
-    def hold(self, kappa: Value, alpha: Value, rho: Value) -> tuple[Value, Value]:
-        """The slip along ``(kappa, alpha)`` where the law peaks (its utilisation is 1)."""
-        if self.kind == "fiala":
-            return tire.fiala_hold(kappa, alpha, rho)
-        return tire.mf_hold(kappa, alpha, rho)
 
 
 def patch_step(
-    law: TyreLaw,
+    law: ContactLaw,
     ux: Value,
     uy: Value,
     V_x: Value,
@@ -155,33 +142,21 @@ def patch_step(
     return ux_new, uy_new, F_x, F_y
 
 
-def world_wrench(
-    F_x: Value, F_y: Value, fx: Value, fy: Value, h: Value
-) -> tuple[Value, Value, Value, Value]:
-    """A wheel's tyre force as the world wrench on its body: ``(w_x, w_y, m_x, m_y)``.
-
-    The force ``(F_x, F_y)`` (N) along and across the heading ``(fx, fy)`` acts at the floor
-    point below the hub, ``h`` m below it: on the hub, a force and the moment of that offset.
-    """
-    wx = F_x * fx - F_y * fy
-    wy = F_x * fy + F_y * fx
-    return wx, wy, h * wy, -h * wx
-
-
 class TireContact:
     """The tyre model of a member set (one kind; each member its own parameters), over lanes.
 
     Args:
-        law: the members' :class:`TyreLaw` (on (B, 1) arrays, or floats for a lone member).
+        law: the members' :class:`ContactLaw` (on (B, 1) arrays, or floats for a lone member).
         lanes: how the members' per-wheel quantities are held (:mod:`.lanes`).
+        ground: the surface the members' wheels roll on (its contact frame and wrench).
 
     Attributes:
-        law: as given.
+        law, ground: as given.
         ux, uy: the contact patches' longitudinal and lateral deformation, per wheel, m.
     """
 
-    def __init__(self, law: TyreLaw, lanes: Any) -> None:
-        self.law = law
+    def __init__(self, law: ContactLaw, lanes: Any, ground: Ground) -> None:
+        self.law, self.ground = law, ground
         self._lanes = lanes
         self.sides = lanes.sides
         self.ux = lanes.zeros()
@@ -212,24 +187,23 @@ class TireContact:
             on: the members that step (the others keep their deformation): True for all,
                 else (B, 1) bool.
             rows: each lane's world wrench to fill for ``xfrc_applied`` of its wheel bodies,
-                ``row[c]`` component ``c`` (the force at the floor point below the hub, and
-                the moment of its offset from the hub).
+                ``row[c]`` component ``c`` (:meth:`wmr_mj.plants.ground.Ground.wrench`).
 
         Returns:
             ``(F_x, F_y)``: the forces along and across each wheel's heading, N.
         """
-        fx, fy = body.floor_heading()
-        c_x, c_y, spin = col(fx), col(fy), col(body.spin)
+        ground = self.ground
+        frame = ground.contact_frame(body)
+        lined, spin = tuple(map(col, frame)), col(body.spin)
         law, ux, uy = self.law, self.ux, self.uy
         F_x, F_y = [], []
-        velocities = body.hub_velocities(fx, fy, self.sides)
+        velocities = ground.hub_velocities(body, frame, self.sides)
         for j, side in enumerate(self.sides):
             V_x, V_y = velocities[j]
             V_r = r * (psi[j] + spin)
             u_x, u_y, f_x, f_y = patch_step(law, ux[j], uy[j], V_x, V_y, V_r, fz[j], mu[j], dt)
             ux[j], uy[j] = ops.where(on, u_x, ux[j]), ops.where(on, u_y, uy[j])
-            row = rows[j]
-            row[0], row[1], row[3], row[4] = world_wrench(f_x, f_y, c_x, c_y, body.hub_height(side))
+            ground.wrench(rows[j], lined, f_x, f_y, body, side)
             F_x.append(f_x)
             F_y.append(f_y)
         return F_x, F_y

@@ -17,6 +17,8 @@ import numpy as np
 
 from ...errors import require
 from ...types import RobotParams
+from ..ground import ground_of
+from ..shapes import Disc
 from ..terrain import Patch, Terrain
 from .params import INTEGRATORS, MAX_PHYSICS_DT, MujocoParams
 
@@ -107,19 +109,16 @@ def _add_patch_geom(spec: mujoco.MjSpec, index: int, patch: Patch) -> None:
     geom.conaffinity = 0
     geom.mass = 0.0
     geom.rgba = mu_rgba(patch.mu)
-    if patch.shape == "circle":
-        cx, cy = patch.center  # type: ignore[misc]
+    far = (-PATCH_STRIP_HALF_LENGTH, PATCH_STRIP_HALF_LENGTH) * 2  # a strip's open direction
+    drawn = patch.form.footprint(far)
+    if isinstance(drawn, Disc):
         geom.type = mujoco.mjtGeom.mjGEOM_CYLINDER
-        geom.size = [float(patch.radius), PATCH_THICKNESS, 0.0]  # type: ignore[arg-type]
-        geom.pos = [float(cx), float(cy), z]
+        geom.size = [drawn.radius, PATCH_THICKNESS, 0.0]
+        geom.pos = [drawn.cx, drawn.cy, z]
         return
-    # A rect has both extents; a strip is open (PATCH_STRIP_HALF_LENGTH) along the other axis.
-    far = (-PATCH_STRIP_HALF_LENGTH, PATCH_STRIP_HALF_LENGTH)
-    x_lo, x_hi = patch.x if patch.x is not None else far
-    y_lo, y_hi = patch.y if patch.y is not None else far
     geom.type = mujoco.mjtGeom.mjGEOM_BOX
-    geom.size = [(x_hi - x_lo) / 2, (y_hi - y_lo) / 2, PATCH_THICKNESS]
-    geom.pos = [(x_hi + x_lo) / 2, (y_hi + y_lo) / 2, z]
+    geom.size = [(drawn.x_hi - drawn.x_lo) / 2, (drawn.y_hi - drawn.y_lo) / 2, PATCH_THICKNESS]
+    geom.pos = [(drawn.x_hi + drawn.x_lo) / 2, (drawn.y_hi + drawn.y_lo) / 2, z]
 
 
 def build_spec(
@@ -176,7 +175,8 @@ def build_spec(
     Iw_tilt = m_w * (3 * r * r + 4 * half_width * half_width) / 12
     Ic_yaw = robot.I - wheels_yaw(robot)
 
-    chassis.pos = [0.0, 0.0, r]
+    ground = ground_of(terrain)
+    chassis.pos = ground.place(0.0, 0.0, 0.0, r)[:3]  # the model's reference pose
     chassis.mass = robot.m - 2 * m_w
     chassis.inertia = [tilt_ratio * Ic_yaw, tilt_ratio * Ic_yaw, Ic_yaw]
     for side, sign in (("L", 1.0), ("R", -1.0)):
@@ -211,6 +211,8 @@ def build_spec(
     spec.geom("axle").fromto = [0.0, -(b - half_width), 0.0, 0.0, b - half_width, 0.0]
     deck = spec.geom("deck")
     deck.size = [caster_x - 0.05, max(0.05, b - 2 * half_width - 0.04), float(deck.size[2])]
+
+    ground.emit(spec)
 
     opt = spec.option
     opt.timestep = physics_dt
