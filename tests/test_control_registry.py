@@ -56,7 +56,16 @@ def test_registry_imports_no_controller_module() -> None:
         not m.startswith((".paper", ".baselines", ".open_loop", ".traction")) for m in imports
     )
     assert all(
-        m in ("__future__", "collections.abc", "dataclasses", "typing", "..errors", "..types")
+        m
+        in (
+            "__future__",
+            "collections.abc",
+            "dataclasses",
+            "importlib",
+            "typing",
+            "..errors",
+            "..types",
+        )
         for m in imports
     ), imports
 
@@ -92,7 +101,8 @@ def test_names_sharing_a_factory_batch_whatever_the_factory_is(my_pd) -> None:
     assert factories[0] == factories[1] and factories[0] is not factories[1]
     try:
         for name, factory in zip(names, factories, strict=True):
-            wmr_mj.register_controller(name, "PD", my_pd.PDParams, factory)
+            channels = registry.get("pd").channels
+            wmr_mj.register_controller(name, "PD", my_pd.PDParams, factory, channels=channels)
         s = wmr_mj.load_scenario("dry_circle", {"duration": 0.2, "eval_window": [0.0, 0.2]})
         order = ["pd_c", "pd_a", "pd_d", "pd_b"]
         runs = wmr_mj.simulate_batch([s] * len(order), order)

@@ -183,36 +183,23 @@ class Plant(Protocol):
         ...
 
 
-class Controller(Protocol):
-    """A tracking controller, called once per control period.
+INTERNALS: dict[str, str] = {
+    "v_c": "m/s",
+    "omega_c": "rad/s",
+    "slip_L_hat": "1",
+    "slip_R_hat": "1",
+    "d_hat_v": "N",
+    "d_hat_omega": "N m",
+    "m_hat": "kg",
+    "I_hat": "kg m^2",
+}
+"""The common controller internals, recorded in every trace (NaN for a controller that has
+none), name -> SI unit: the kinematic law's commands (15), the slip estimates, the observer's
+disturbance estimates (22) and the adaptive law's mass and inertia (20). A controller declares
+what it adds when it registers (:func:`wmr_mj.register_controller`)."""
 
-    ``internals`` maps names of :data:`INTERNAL_CHANNELS` (a subset is fine) to their values
-    after the last ``step``; the trace records them (NaN where a controller has none).
-    """
-
-    name: str
-    internals: dict[str, float]
-
-    def reset(self, meas: Measurement, ref: RefSample) -> None:
-        """Set the controller's state for a run starting at ``meas.t``."""
-        ...
-
-    def step(self, meas: Measurement, ref: RefSample) -> tuple[float, float]:
-        """Return ``(tau_L, tau_R)`` in N m, already saturated at the controller's limit."""
-        ...
-
-
-INTERNAL_CHANNELS: tuple[str, ...] = (
-    "v_c",
-    "omega_c",
-    "slip_L_hat",
-    "slip_R_hat",
-    "d_hat_v",
-    "d_hat_omega",
-    "m_hat",
-    "I_hat",
-)
-"""Controller internals recorded in every trace (NaN for a controller that has none)."""
+INTERNAL_CHANNELS: tuple[str, ...] = tuple(INTERNALS)
+"""The names of :data:`INTERNALS`, in the trace's order."""
 
 
 # --------------------------------------------------------------------------- batches
@@ -323,9 +310,11 @@ class BatchController(Protocol):
 
     Built by its registered factory from one parameter object and one nominal robot per member
     (gains may differ between members). ``internals`` maps names of :data:`INTERNAL_CHANNELS`
-    to (B,) arrays after the last ``step``. A controller built for one member is handed the
-    scalar :class:`Measurement` and :class:`RefSample` (floats) and returns floats: the same
-    laws written with :mod:`wmr_mj.ops` run on both, with the same bits.
+    (a subset is fine) and of the channels it declared to (B,) arrays after the last ``step``
+    (floats for one member); the trace records them, NaN where a controller has none. A
+    controller built for one member is handed the scalar :class:`Measurement` and
+    :class:`RefSample` (floats) and returns floats: the same laws written with
+    :mod:`wmr_mj.ops` run on both, with the same bits.
     """
 
     internals: dict[str, Any]

@@ -3,8 +3,9 @@
 Each :class:`Check` names a dotted key (``*`` stands for every controller, ``[*]`` for every
 list item), a predicate and what was expected; each :class:`Rule` runs a constraint that the
 layer owning it declares as a function raising :class:`~wmr_mj.errors.ParamError` (the MuJoCo
-plant's step, time constants, robot and tyre; the observer gains; the control period in
-physics steps), the same function that the plant or the controller calls when it is built.
+plant's step, time constants, robot and tyre; the control period in physics steps; each
+controller's parameters, by its parameter class's ``check``), the same function that the
+plant or the controller calls when it is built.
 The first failure is reported as one line ``FILE: KEY: expected WHAT, got VALUE``.
 Single-field ranges of a component's own parameters stay in its dataclass
 (``__post_init__``); this table holds what relates fields to each other or to the physics,
@@ -197,11 +198,12 @@ def _tyre(c: Ctx) -> None:
             raise ParamError("tire_relaxation_x", why, p.tire_relaxation_x)
 
 
-def _observer(c: Ctx) -> None:
-    from ..control.paper_params import PaperParams, check_observer_gains
-
-    if isinstance(c.value, PaperParams):
-        check_observer_gains(c.value, c.s.robot, c.s.plant.control_dt)
+def _controller(c: Ctx) -> None:
+    # each controller's parameters against the robot and the control period, as declared by
+    # its parameter class (``check``, see wmr_mj.control.registry.register)
+    hook = getattr(c.value, "check", None) if is_dataclass(c.value) else None
+    if callable(hook):
+        hook(c.s.robot, c.s.plant.control_dt)
 
 
 CHECKS: tuple[Check | Rule, ...] = (
@@ -239,8 +241,8 @@ CHECKS: tuple[Check | Rule, ...] = (
     # overflows it.
     Check("sensors.rate", lambda c: c.value == 0 or c.value >= MIN_SENSOR_RATE,
           f"0 (every control period) or a rate >= {MIN_SENSOR_RATE:g} Hz"),
-    # Controllers: the observer gains against the control period, as the constructors check.
-    Rule("controller.*", _observer),
+    # Controllers: what each parameter class checks against the robot and the control period.
+    Rule("controller.*", _controller),
 )  # fmt: skip
 """The checks, in the order they run: the first failure is the one reported."""
 

@@ -49,7 +49,7 @@ from ..types import RobotParams
 from .adaptive import AdaptiveLaw
 from .kinematic import kinematic_law, kinematic_law_rates
 from .observer import DisturbanceObserver
-from .paper_params import PaperParams, check_observer_gains
+from .paper_params import PaperParams
 from .slip import SlipEstimator
 from .torque import torque_law
 
@@ -101,7 +101,7 @@ def _member_checks(params: Sequence[PaperParams], robots: Sequence[RobotParams],
     require(isinstance(dt, float | int) and dt > 0, "control_dt", "a number > 0 (s)", dt)
     require(len(params) == len(robots) > 0, "params", "one per robot, at least one", len(params))
     for p, robot in zip(params, robots, strict=True):
-        check_observer_gains(p, robot, dt)
+        p.check(robot, dt)
 
 
 class PaperController:

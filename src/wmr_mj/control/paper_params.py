@@ -2,7 +2,7 @@
 
 Each dataclass checks its own fields (``__post_init__``, the rules of ``docs/checks.md``) and
 declares its tunable keys and their natural ranges (``TUNABLE``, for ``wmr-mj tune``);
-:func:`check_observer_gains` is the check that needs the robot and the control period too.
+:meth:`PaperParams.check` is the check that needs the robot and the control period too.
 """
 
 from __future__ import annotations
@@ -165,6 +165,32 @@ class PaperParams:
             self.boundary_layer,
         )
 
+    def check(self, robot: RobotParams, control_dt: float) -> None:
+        """Raise ParamError ``l1`` or ``l2`` for an observer gain the control period cannot take.
+
+        The discrete observer's pole ``1 - l dt / m_hat`` must stay in (0, 1) for every
+        estimate ``m_hat`` (``I_hat``) the adaptive law's projection can reach from the
+        nominal ``robot``. Nothing to check with ``use_observer = false``. The scenario
+        loader calls it (the registry's parameter-class hook), the controller when built.
+
+        Args:
+            robot: the nominal robot the controller is built for.
+            control_dt: the control period, s.
+        """
+        p, dt = self, control_dt
+        if not p.use_observer:
+            return
+        m_floor = outer_bounds(p.m_bounds_rel[0] * robot.m, p.m_bounds_rel[1] * robot.m)[0]
+        I_floor = outer_bounds(p.I_bounds_rel[0] * robot.I, p.I_bounds_rel[1] * robot.I)[0]
+        for key, gain, floor in (("l1", p.l1, m_floor), ("l2", p.l2, I_floor)):
+            require(
+                gain * dt < floor,
+                key,
+                f"l * control_dt < {floor:.4g} (the smallest reachable estimate), so {key} < "
+                f"{floor / dt:.4g} at control_dt {dt:g} s, for the discrete observer to converge",
+                gain,
+            )
+
 
 @dataclass(frozen=True)
 class UncompensatedParams(PaperParams):
@@ -183,24 +209,3 @@ class NoDobParams(PaperParams):
         k: v for k, v in PaperParams.TUNABLE.items() if k not in ("l1", "l2")
     }
     """The paper's gains without the observer's (it does not run)."""
-
-
-def check_observer_gains(p: PaperParams, robot: RobotParams, dt: float) -> None:
-    """Raise ParamError ``l1`` or ``l2`` for an observer gain the control period cannot take.
-
-    The discrete observer's pole ``1 - l dt / m_hat`` must stay in (0, 1) for every estimate
-    ``m_hat`` (``I_hat``) the adaptive law's projection can reach from the nominal ``robot``.
-    Nothing to check with ``use_observer = false``.
-    """
-    if not p.use_observer:
-        return
-    m_floor = outer_bounds(p.m_bounds_rel[0] * robot.m, p.m_bounds_rel[1] * robot.m)[0]
-    I_floor = outer_bounds(p.I_bounds_rel[0] * robot.I, p.I_bounds_rel[1] * robot.I)[0]
-    for key, gain, floor in (("l1", p.l1, m_floor), ("l2", p.l2, I_floor)):
-        require(
-            gain * dt < floor,
-            key,
-            f"l * control_dt < {floor:.4g} (the smallest reachable estimate), so {key} < "
-            f"{floor / dt:.4g} at control_dt {dt:g} s, for the discrete observer to converge",
-            gain,
-        )

@@ -24,6 +24,7 @@ import numpy as np
 
 from .. import ops
 from ..control import registry
+from ..errors import InputError
 from ..kinematics import tracking_error
 from ..observe import Observer, Schedule
 from ..reference import make_reference
@@ -35,8 +36,6 @@ from .stops import Stops
 from .trace import CHANNELS, TraceWriter, as_batch, as_scalar, sample, take_measurement, take_ref
 
 Progress = Callable[[float], None]
-
-_NANS = (math.nan,) * len(INTERNAL_CHANNELS)
 
 
 def _no_truth(size: int) -> Any:
@@ -63,56 +62,98 @@ class Controllers:
 
     Controllers registered with one factory (``paper``, ``uncompensated``, ``no_dob``,
     ``paper_tc``) share it: their members, next to each other, are one batched controller.
+    Their internals are the common ones (:data:`wmr_mj.types.INTERNAL_CHANNELS`) and then
+    the channels the batch's controllers declared (:attr:`extra`), NaN where a member's
+    controller has none.
 
     Args:
         scenarios: the members.
         names: each member's controller; members of one factory should sit next to each other
             (each run of one factory is one batched controller).
         control_dt: the control period, s.
+
+    Attributes:
+        extra: the declared channels of the batch's controllers, in their order of first
+            appearance.
+        channels: each member's declared channels (those of its controller).
     """
 
     def __init__(self, scenarios: Sequence[Scenario], names: Sequence[str], control_dt: float):
         B = len(scenarios)
         self.size = B
         self.subs: list[tuple[Any, slice | None]] = []
-        factories = [registry.get(name).factory for name in names]
+        specs = [registry.get(name) for name in names]
+        self.channels = [tuple(spec.channels) for spec in specs]
+        self.extra: tuple[str, ...] = tuple(dict.fromkeys(c for cs in self.channels for c in cs))
+        taken = set(CHANNELS).intersection(self.extra)
+        if taken:
+            who = next(s.name for s in specs if taken.intersection(s.channels))
+            raise ValueError(
+                f"controller {who!r} declares the channels {sorted(taken)} that every trace "
+                "has already"
+            )
+        self.names = (*INTERNAL_CHANNELS, *self.extra)
+        self._nans = (math.nan,) * len(self.names)
+        # each batched controller may fill the common internals and its names' channels
+        self._allowed: list[tuple[frozenset[str], list[str]]] = []
         start = 0
         for i in range(1, B + 1):
-            if i == B or factories[i] is not factories[start]:
+            if i == B or specs[i].factory is not specs[start].factory:
                 part = range(start, i)
                 params = [controller_params(scenarios[j], names[j]) for j in part]
-                ctrl = factories[start](params, [scenarios[j].robot for j in part], control_dt)
+                ctrl = specs[start].factory(params, [scenarios[j].robot for j in part], control_dt)
                 self.subs.append((ctrl, None if i - start == B else slice(start, i)))
+                mine = {c for j in part for c in self.channels[j]}
+                own = list(dict.fromkeys(names[j] for j in part))
+                self._allowed.append((frozenset(INTERNAL_CHANNELS).union(mine), own))
                 start = i
-        self._internals = np.full((len(INTERNAL_CHANNELS), B), np.nan)
+        self._internals = np.full((len(self.names), B), np.nan)
         if B == 1:
-            ctrl = self.subs[0][0]
-            self._one_step, self._one_get = ctrl.step, ctrl.internals.get
+            self._one = self.subs[0][0]
 
     def reset(self, meas: Any, ref: Any) -> None:
         """Set every controller's state for a run starting at ``meas.t``."""
         for ctrl, idx in self.subs:
             ctrl.reset(take_measurement(meas, idx), take_ref(ref, idx))
 
+    def check_internals(self) -> None:
+        """Refuse an internal that is neither a common channel nor declared by its controller.
+
+        Raises:
+            InputError: naming the controller and the channels, and how to declare them.
+        """
+        for (ctrl, _), (allowed, names) in zip(self.subs, self._allowed, strict=True):
+            unknown = sorted(set(ctrl.internals).difference(allowed))
+            if unknown:
+                example = ", ".join(f"{c!r}: UNIT" for c in unknown)
+                raise InputError(
+                    f"controller {' / '.join(map(repr, names))}: internals {unknown} are "
+                    f"neither common trace channels nor declared; declare them with "
+                    f"register_controller(..., channels={{{example}}})"
+                )
+
     def step(self, meas: Any, ref: Any) -> tuple[Any, Any, Any]:
         """``(tau_L, tau_R, internals)`` of every member (floats for a batch of one).
 
-        ``internals`` in :data:`wmr_mj.types.INTERNAL_CHANNELS` order, NaN where a controller
-        has none: a tuple of floats, or a (channels, B) array.
+        ``internals`` in :attr:`names` order, NaN where a controller has none: a tuple of
+        floats, or a (channels, B) array.
         """
         if self.size == 1:
-            tau_L, tau_R = self._one_step(meas, ref)
-            return tau_L, tau_R, tuple(map(self._one_get, INTERNAL_CHANNELS, _NANS))
+            ctrl = self._one
+            tau_L, tau_R = ctrl.step(meas, ref)
+            # ``internals`` read after the step: a controller may replace the dict each step
+            return tau_L, tau_R, tuple(map(ctrl.internals.get, self.names, self._nans))
         tau_L = np.empty(self.size)
         tau_R = np.empty(self.size)
         internals = self._internals
+        names = self.names
         for ctrl, idx in self.subs:
             tl, tr = ctrl.step(take_measurement(meas, idx), take_ref(ref, idx))
             where = slice(None) if idx is None else idx
             tau_L[where] = tl
             tau_R[where] = tr
             get = ctrl.internals.get
-            for j, c in enumerate(INTERNAL_CHANNELS):
+            for j, c in enumerate(names):
                 internals[j, where] = get(c, math.nan)
         return tau_L, tau_R, internals
 
@@ -186,7 +227,9 @@ class ClosedLoop:
         self._inputs = None if block is None else self.plant.truth_inputs
         self._pending = None if block is None else _no_truth(B)
         inputs = 0 if self._inputs is None else len(self._inputs())
-        self.writer = TraceWriter(lengths, block, inputs) if record else None
+        declared = () if self.controllers is None else self.controllers.extra
+        self._nans = (math.nan,) * (len(INTERNAL_CHANNELS) + len(declared))
+        self.writer = TraceWriter(lengths, block, inputs, declared) if record else None
         self.stops = Stops([s.divergence_error for s in self.scenarios], lengths)
         self.k = 0
         self._write = None if self.writer is None else self.writer.write
@@ -225,6 +268,9 @@ class ClosedLoop:
             raise ValueError("ClosedLoop.control: the loop was built without controllers")
         if self.k == 0:
             ctrls.reset(meas, ref)
+            out = ctrls.step(meas, ref)
+            ctrls.check_internals()
+            return out
         return ctrls.step(meas, ref)
 
     def step(
@@ -233,7 +279,7 @@ class ClosedLoop:
         tau_R: Any,
         meas: Any,
         ref: Any,
-        internals: Any = _NANS,
+        internals: Any = None,
     ) -> bool:
         """Record period :attr:`k` with these torques (N m), test it, apply them, advance.
 
@@ -242,7 +288,7 @@ class ClosedLoop:
             tau_R: right wheel torques.
             meas: the period's measurement (from :meth:`read`).
             ref: the period's reference sample (from :meth:`read`).
-            internals: the controllers' internals (from :meth:`control`); NaN without.
+            internals: the controllers' internals (from :meth:`control`); NaN if None.
 
         Returns:
             Whether any member still runs.
@@ -267,8 +313,9 @@ class ClosedLoop:
         one = self.one
         write = self._write
         if write is not None:
-            if internals is _NANS and not one:
-                internals = np.full((len(_NANS), self.stops.size), np.nan)
+            if internals is None:
+                nans = self._nans
+                internals = nans if one else np.full((len(nans), self.stops.size), np.nan)
             write(sample(t, tr, ref, (e_x, e_y, e_th), (tau_L, tau_R), meas, internals), extra)
         self.k = k + 1
         stops = self.stops
@@ -314,7 +361,8 @@ class ClosedLoop:
                 ends its member there (not a divergence).
         """
         pairs = [(i, o) for i, obs in (observers or {}).items() for o in obs]
-        schedule = Schedule([o for _, o in pairs], CHANNELS, [i for i, _ in pairs])
+        channels = self._traces().channels if pairs else CHANNELS
+        schedule = Schedule([o for _, o in pairs], channels, [i for i, _ in pairs])
         due = self._observe(schedule, 0)
         N = self.periods
         every = max(1, N // 50)
@@ -359,7 +407,14 @@ class ClosedLoop:
         """Every member's trace and divergence reason (call when done)."""
         stops = self.stops
         writer = self._traces()
-        traces = [writer.trace(i, stops.used[i]) for i in range(stops.size)]
+        ctrls = self.controllers
+        if ctrls is not None:
+            ctrls.check_internals()  # one that appeared after the first period is not lost
+        keep = None if ctrls is None else [(*CHANNELS, *own) for own in ctrls.channels]
+        traces = [
+            writer.trace(i, stops.used[i], None if keep is None else keep[i])
+            for i in range(stops.size)
+        ]
         return traces, list(stops.reasons)
 
     def physics_steps(self) -> list[int]:

@@ -1,10 +1,12 @@
 """A run's trace as a table: Arrow, pandas, and Parquet or CSV files with the channels' units.
 
 One row a control period, one column a channel of :data:`wmr_mj.sim.CHANNELS` (float64, in
-that order). :data:`UNITS` gives each channel's SI unit; a Parquet file carries it in each
-column's field metadata (key ``unit``), with the run's scenario, controller and member in the
-file's metadata. A CSV file has one header line of channel names and nothing else, so that
-any reader takes it as it is (NaN is an empty field); its units are those of :data:`UNITS`.
+that order), then those its controller declared. :data:`UNITS` gives each common channel's SI
+unit, the controller's registration those it declared (:func:`units`); a Parquet file carries
+it in each column's field metadata (key ``unit``), with the run's scenario, controller and
+member in the file's metadata. A CSV file has one header line of channel names and nothing
+else, so that any reader takes it as it is (NaN is an empty field); its units are those of
+:func:`units`.
 pyarrow comes with rerun-sdk; pandas is needed only for :func:`to_frame`.
 """
 
@@ -15,6 +17,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Protocol
 
+from ..control import registry
 from ..errors import InputError
 
 if TYPE_CHECKING:
@@ -87,7 +90,18 @@ def trace_format(label: str, path: str | os.PathLike[str]) -> str:
 
 
 def _columns(run: Run) -> list[str]:
-    return list(run.trace)  # the trace's own order: that of CHANNELS
+    return list(run.trace)  # the trace's own order: that of CHANNELS, then the declared
+
+
+def units(run: Run) -> dict[str, str]:
+    """Each channel of ``run``'s trace -> its SI unit, in the trace's order.
+
+    Raises:
+        KeyError: a channel neither common nor declared by the run's controller.
+    """
+    spec = registry.controllers().get(run.controller)
+    declared = {} if spec is None else spec.channels
+    return {c: UNITS[c] if c in UNITS else declared[c] for c in _columns(run)}
 
 
 def to_arrow(run: Run) -> pa.Table:
@@ -99,8 +113,8 @@ def to_arrow(run: Run) -> pa.Table:
     import pyarrow as pa
 
     fields, arrays = [], []
-    for name in _columns(run):
-        fields.append(pa.field(name, pa.float64(), metadata={"unit": UNITS[name]}))
+    for name, unit in units(run).items():
+        fields.append(pa.field(name, pa.float64(), metadata={"unit": unit}))
         arrays.append(pa.array(run.trace[name], type=pa.float64()))
     meta = {
         "scenario": run.scenario.name,
@@ -125,7 +139,7 @@ def to_frame(run: Run) -> Any:
         ) from None
     names = _columns(run)
     frame = pd.DataFrame({name: run.trace[name] for name in names}, columns=names)
-    frame.attrs["units"] = {name: UNITS[name] for name in names}
+    frame.attrs["units"] = units(run)
     frame.attrs["scenario"], frame.attrs["controller"] = run.scenario.name, run.controller
     frame.attrs["member"] = run.scenario.member
     return frame

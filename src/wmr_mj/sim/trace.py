@@ -45,7 +45,8 @@ def sample(
         error: ``(e_x, e_y, e_theta)``, the tracking error of eq. (13).
         torques: ``(tau_L, tau_R)`` commanded, N m.
         meas: what the controllers read.
-        internals: the controllers' internals in :data:`INTERNAL_CHANNELS` order.
+        internals: the controllers' internals in :data:`INTERNAL_CHANNELS` order, then the
+            channels they declared (the writer's ``extra``).
     """
     tr = truth
     return (
@@ -71,8 +72,8 @@ CHANNELS: tuple[str, ...] = sample(
 """Trace channels, SI units: see docs/comparisons.md. Truth: x..theta, v, omega, skid_u, slip_*,
 mu_*, normal_*, contact_* (1.0/0.0), Fx_*, Fy_* (tangential wheel forces), slip_angle_*.
 Reference: x_r..omega_r; e_*: the tracking error. Measurement: psi_* (encoder rates).
-Controller: tau_* (commanded, saturated), and the internals (NaN where a controller has
-none)."""
+Controller: tau_* (commanded, saturated), and the common internals (NaN where a controller
+has none). A run's trace has after these the channels its controller declared."""
 
 
 _TRUTH_ROWS = [CHANNELS.index(f) for f in Truth._fields]
@@ -126,6 +127,10 @@ class TraceWriter:
         lengths: each member's periods (the buffer's columns).
         truth: the plant's ``truth_block``, or None (the samples hold the truth itself).
         inputs: how many values :meth:`write` takes in ``extra`` (with ``truth``).
+        extra: the channels the batch's controllers declared, after :data:`CHANNELS`.
+
+    Attributes:
+        channels: the buffers' rows: :data:`CHANNELS`, then ``extra``.
     """
 
     def __init__(
@@ -133,8 +138,10 @@ class TraceWriter:
         lengths: Sequence[int],
         truth: Callable[[np.ndarray], Sequence[Any]] | None = None,
         inputs: int = 0,
+        extra: Sequence[str] = (),
     ) -> None:
-        C = self._C = len(CHANNELS)
+        self.channels: tuple[str, ...] = (*CHANNELS, *extra)
+        C = self._C = len(self.channels)
         self.size = len(lengths)
         self.bufs = [np.full((C, int(n)), np.nan) for n in lengths]
         self.lengths = [int(n) for n in lengths]
@@ -202,12 +209,24 @@ class TraceWriter:
         self.flush()
         return self.bufs[member]
 
-    def trace(self, member: int, used: int) -> dict[str, np.ndarray]:
-        """Member ``member``'s trace of its first ``used`` periods (the rest freed)."""
+    def trace(
+        self, member: int, used: int, keep: Sequence[str] | None = None
+    ) -> dict[str, np.ndarray]:
+        """Member ``member``'s trace of its first ``used`` periods (the rest freed).
+
+        Args:
+            member: the member's index.
+            used: the periods it ran.
+            keep: the channels its trace holds, in :attr:`channels` order (None: all).
+        """
         buf = self.buffer(member)
         if used < buf.shape[1]:
             buf = buf[:, :used].copy()
-        return {c: buf[i] for i, c in enumerate(CHANNELS)}
+        channels = self.channels
+        if keep is None or len(keep) == len(channels):
+            return {c: buf[i] for i, c in enumerate(channels)}
+        wanted = set(keep)
+        return {c: buf[i] for i, c in enumerate(channels) if c in wanted}
 
 
 _MEAS_FIELDS = tuple(f.name for f in fields(BatchMeasurement))[1:]
