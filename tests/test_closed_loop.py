@@ -62,7 +62,7 @@ def test_the_traces_truth_a_block_at_a_time_is_the_truth_of_each_period(
     for k in range(n):
         meas, ref = loop.read()
         tr, _ = loop.state(ref)
-        for field in type(tr)._fields if size == 1 else tr.__dataclass_fields__:
+        for field in type(tr)._fields:
             got = np.atleast_1d(np.asarray(getattr(tr, field), dtype=float))
             want = np.array([run.trace[field][k] for run in runs])
             assert np.array_equal(got, want, equal_nan=True), f"{field} at period {k}"

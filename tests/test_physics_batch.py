@@ -57,7 +57,7 @@ def record(plant: BatchMujocoPlant | BatchIdealPlant, who: np.ndarray) -> np.nda
         m, t = plant.measure(), plant.truth()
         rows.append(
             [getattr(m, f) for f in BatchMeasurement.__slots__[1:]]  # type: ignore[attr-defined]
-            + [getattr(t, f) for f in BatchTruth.__slots__]  # type: ignore[attr-defined]
+            + [getattr(t, f) for f in BatchTruth._fields]
         )
         plant.apply(*torques(k, who))
         plant.advance(DT, active)
@@ -82,7 +82,7 @@ def test_a_member_gives_the_same_numbers_alone_and_in_any_batch(tire: str) -> No
         for pos, i in enumerate(order):
             assert same(got[:, :, pos], alone[i][:, :, 0]), (tire, order, i)
     # The patchy members really crossed patch edges (friction changed under a wheel).
-    mu_L = alone[1][:, 10 + BatchTruth.__slots__.index("mu_L"), 0]  # type: ignore[attr-defined]
+    mu_L = alone[1][:, 10 + BatchTruth._fields.index("mu_L"), 0]
     assert len(set(mu_L.tolist())) > 1
 
 
@@ -202,7 +202,7 @@ def test_the_lone_float_plant_is_its_batch_of_one_bit_for_bit_on_patchy_ground(
         lone.advance(DT)
         batch.advance(DT, one)
         got, want = lone.truth(), batch.truth()
-        for f in BatchTruth.__slots__:  # type: ignore[attr-defined]
+        for f in BatchTruth._fields:
             assert same(np.asarray(getattr(got, f), dtype=float), getattr(want, f)[0]), (k, f)
         meas, ref = lone.measure(), batch.measure()
         for f in BatchMeasurement.__slots__[1:]:  # type: ignore[attr-defined]

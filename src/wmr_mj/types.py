@@ -15,7 +15,16 @@ used only inside :mod:`wmr_mj.kinematics`.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, NamedTuple, Protocol
+from typing import (
+    TYPE_CHECKING,
+    Annotated,
+    Any,
+    Generic,
+    NamedTuple,
+    Protocol,
+    TypeVar,
+    get_type_hints,
+)
 
 import numpy as np
 
@@ -87,8 +96,18 @@ class Measurement(NamedTuple):
     psi_R: float
 
 
-class Truth(NamedTuple):
+T = TypeVar("T")
+"""A truth field's value: a float (``contact_*`` a bool) for one member, a (B,) array, or a
+(periods, B) block."""
+
+
+class Truth(NamedTuple, Generic[T]):
     """Ground truth for the trace only; a controller never sees it.
+
+    This class is the one declaration of the truth: each field, in its order, is a trace
+    channel of the same name with the unit it is annotated with (:data:`TRUTH_UNITS`), for a
+    lone member (``Truth[float]``) and a batch (:data:`BatchTruth`) alike. A new field is a
+    line here and its computation in each plant.
 
     Attributes:
         x, y, theta: true pose of the axle centre, m and rad.
@@ -99,7 +118,7 @@ class Truth(NamedTuple):
             where the wheel barely turns and clipped to [-1, 1] (see the plant's docs).
         mu_L, mu_R: friction coefficient under each wheel.
         normal_L, normal_R: normal load on each wheel, N (0 when airborne).
-        contact_L, contact_R: whether each wheel touches the ground.
+        contact_L, contact_R: whether each wheel touches the ground (a batch: 1.0 / 0.0).
         Fx_L, Fx_R, Fy_L, Fy_R: tangential force of the ground on each wheel along (``Fx``,
             forward) and across (``Fy``, left) the wheel's heading, N; 0 where a plant does
             not model it (the ideal plant). See the plant's ``truth`` for how it is sampled.
@@ -107,26 +126,33 @@ class Truth(NamedTuple):
             hub's ground velocity along and across the heading, rad; 0 where not modelled.
     """
 
-    x: float
-    y: float
-    theta: float
-    v: float
-    omega: float
-    skid_u: float
-    slip_L: float
-    slip_R: float
-    mu_L: float
-    mu_R: float
-    normal_L: float
-    normal_R: float
-    contact_L: bool
-    contact_R: bool
-    Fx_L: float = 0.0
-    Fx_R: float = 0.0
-    Fy_L: float = 0.0
-    Fy_R: float = 0.0
-    slip_angle_L: float = 0.0
-    slip_angle_R: float = 0.0
+    x: Annotated[T, "m"]
+    y: Annotated[T, "m"]
+    theta: Annotated[T, "rad"]
+    v: Annotated[T, "m/s"]
+    omega: Annotated[T, "rad/s"]
+    skid_u: Annotated[T, "m/s"]
+    slip_L: Annotated[T, "1"]
+    slip_R: Annotated[T, "1"]
+    mu_L: Annotated[T, "1"]
+    mu_R: Annotated[T, "1"]
+    normal_L: Annotated[T, "N"]
+    normal_R: Annotated[T, "N"]
+    contact_L: Annotated[T, "1"]
+    contact_R: Annotated[T, "1"]
+    Fx_L: Annotated[T, "N"]
+    Fx_R: Annotated[T, "N"]
+    Fy_L: Annotated[T, "N"]
+    Fy_R: Annotated[T, "N"]
+    slip_angle_L: Annotated[T, "rad"]
+    slip_angle_R: Annotated[T, "rad"]
+
+
+TRUTH_UNITS: dict[str, str] = {
+    name: hint.__metadata__[0] for name, hint in get_type_hints(Truth, include_extras=True).items()
+}
+"""Each truth field (a trace channel) -> its SI unit (``"1"``: a ratio, a friction
+coefficient, a 1.0 / 0.0 flag), in the fields' order."""
 
 
 class RefSample(NamedTuple):
@@ -174,7 +200,7 @@ class Plant(Protocol):
         """Ideal sensor readings now (noise and latency are added by :mod:`wmr_mj.sensors`)."""
         ...
 
-    def truth(self) -> Truth:
+    def truth(self) -> Truth[float]:
         """Ground truth now."""
         ...
 
@@ -226,30 +252,11 @@ class BatchMeasurement:
     psi_R: np.ndarray
 
 
-@dataclass(frozen=True, slots=True)
-class BatchTruth:
-    """:class:`Truth` of B members; each field (B,), ``contact_*`` as 1.0 / 0.0."""
-
-    x: np.ndarray
-    y: np.ndarray
-    theta: np.ndarray
-    v: np.ndarray
-    omega: np.ndarray
-    skid_u: np.ndarray
-    slip_L: np.ndarray
-    slip_R: np.ndarray
-    mu_L: np.ndarray
-    mu_R: np.ndarray
-    normal_L: np.ndarray
-    normal_R: np.ndarray
-    contact_L: np.ndarray
-    contact_R: np.ndarray
-    Fx_L: np.ndarray
-    Fx_R: np.ndarray
-    Fy_L: np.ndarray
-    Fy_R: np.ndarray
-    slip_angle_L: np.ndarray
-    slip_angle_R: np.ndarray
+if TYPE_CHECKING:
+    BatchTruth = Truth[np.ndarray]
+else:
+    BatchTruth = Truth
+"""A :class:`Truth` of B members: each field (B,), ``contact_*`` as 1.0 / 0.0."""
 
 
 @dataclass(frozen=True, slots=True)

@@ -292,9 +292,11 @@ class BatchIdealPlant:
         normal = 0.5 * self._robot.m * GRAVITY
         mu, one, zero = self._p.mu.astype(float), np.ones(self.size), np.zeros(self.size)
         return BatchTruth(
-            x.copy(), y.copy(), theta.copy(), dx * c + dy * s, dth, u, s_L, s_R, mu, mu.copy(),
-            normal, normal.copy(), one, one.copy(), zero, zero.copy(), zero.copy(), zero.copy(),
-            zero.copy(), zero.copy(),
+            x=x.copy(), y=y.copy(), theta=theta.copy(), v=dx * c + dy * s, omega=dth, skid_u=u,
+            slip_L=s_L, slip_R=s_R, mu_L=mu, mu_R=mu.copy(), normal_L=normal,
+            normal_R=normal.copy(), contact_L=one, contact_R=one.copy(), Fx_L=zero,
+            Fx_R=zero.copy(), Fy_L=zero.copy(), Fy_R=zero.copy(), slip_angle_L=zero.copy(),
+            slip_angle_R=zero.copy(),
         )  # fmt: skip
 
     def problems(self) -> dict[int, str]:
@@ -366,8 +368,8 @@ class IdealPlant:
     def truth(self) -> Truth:
         """Ground truth: pose, body velocity, prescribed slip and skid."""
         t = self.batch.truth()
-        v = {k: float(getattr(t, k)[0]) for k in _TRUTH if not k.startswith("contact")}
-        return Truth(**v, contact_L=True, contact_R=True)  # type: ignore[arg-type]
+        v = {k: float(getattr(t, k)[0]) for k in Truth._fields if not k.startswith("contact")}
+        return Truth(**v, contact_L=True, contact_R=True)
 
     def problem(self) -> str | None:
         """Return a message if the state is no longer finite, else None."""
@@ -375,4 +377,3 @@ class IdealPlant:
 
 
 _MEAS = ("x", "y", "theta", "xdot", "ydot", "yaw_rate", "phi_L", "phi_R", "psi_L", "psi_R")
-_TRUTH = tuple(BatchTruth.__slots__)  # type: ignore[attr-defined]

@@ -19,6 +19,7 @@ from typing import TYPE_CHECKING, Any, Protocol
 
 from ..control import registry
 from ..errors import InputError
+from ..types import INTERNALS, TRUTH_UNITS
 
 if TYPE_CHECKING:
     import numpy as np
@@ -51,24 +52,15 @@ class Run(Protocol):
 
 UNITS: dict[str, str] = {
     "t": "s",
-    "x": "m", "y": "m", "theta": "rad",
+    **TRUTH_UNITS,
     "x_r": "m", "y_r": "m", "theta_r": "rad", "v_r": "m/s", "omega_r": "rad/s",
     "e_x": "m", "e_y": "m", "e_theta": "rad",
-    "v": "m/s", "omega": "rad/s", "skid_u": "m/s",
     "tau_L": "N m", "tau_R": "N m",
     "psi_L": "rad/s", "psi_R": "rad/s",
-    "slip_L": "1", "slip_R": "1",
-    "mu_L": "1", "mu_R": "1",
-    "normal_L": "N", "normal_R": "N",
-    "contact_L": "1", "contact_R": "1",
-    "Fx_L": "N", "Fx_R": "N", "Fy_L": "N", "Fy_R": "N",
-    "slip_angle_L": "rad", "slip_angle_R": "rad",
-    "v_c": "m/s", "omega_c": "rad/s",
-    "slip_L_hat": "1", "slip_R_hat": "1",
-    "d_hat_v": "N", "d_hat_omega": "N m",
-    "m_hat": "kg", "I_hat": "kg m^2",
+    **INTERNALS,
 }  # fmt: skip
-"""Channel -> SI unit (``"1"``: a ratio, a friction coefficient or a 1.0/0.0 flag)."""
+"""Channel -> SI unit (``"1"``: a ratio, a friction coefficient or a 1.0/0.0 flag), in the
+trace's order; the truth's and the common internals' as :mod:`wmr_mj.types` declares them."""
 
 FORMATS: dict[str, str] = {".parquet": "parquet", ".csv": "csv"}
 """File suffix -> trace file format."""

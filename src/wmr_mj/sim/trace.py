@@ -1,7 +1,9 @@
 """The trace: its channels, the writer that fills it, the result of a run.
 
 :func:`sample` is the one place that says which value goes into which channel, in which order;
-:data:`CHANNELS` is read off it. A run's trace is one (channels, periods) float64 buffer whose
+:data:`CHANNELS` is read off it. The truth's channels are the fields of
+:class:`wmr_mj.types.Truth`, by name and in their order: a new truth field is a new channel.
+A run's trace is one (channels, periods) float64 buffer whose
 rows are the channels; ``Run.trace`` maps each channel to its row (a view).
 :class:`TraceWriter` collects the samples of every member of a batch a block of periods at a
 time and hands out each member's trace (so far, for observers; at the end, cut to the
@@ -40,7 +42,7 @@ def sample(
 
     Args:
         t: the period's time, s.
-        truth: the plant's truth (:class:`wmr_mj.types.Truth` or ``BatchTruth``).
+        truth: the plant's truth (:class:`wmr_mj.types.Truth`, of floats or (B,) arrays).
         ref: the reference sample.
         error: ``(e_x, e_y, e_theta)``, the tracking error of eq. (13).
         torques: ``(tau_L, tau_R)`` commanded, N m.
@@ -48,13 +50,9 @@ def sample(
         internals: the controllers' internals in :data:`INTERNAL_CHANNELS` order, then the
             channels they declared (the writer's ``extra``).
     """
-    tr = truth
     return (
-        t, tr.x, tr.y, tr.theta, ref.x_r, ref.y_r, ref.theta_r, ref.v_r, ref.omega_r,
-        *error, tr.v, tr.omega, tr.skid_u, *torques, meas.psi_L, meas.psi_R,
-        tr.slip_L, tr.slip_R, tr.mu_L, tr.mu_R, tr.normal_L, tr.normal_R,
-        tr.contact_L, tr.contact_R, tr.Fx_L, tr.Fx_R, tr.Fy_L, tr.Fy_R,
-        tr.slip_angle_L, tr.slip_angle_R, *internals,
+        t, *truth, ref.x_r, ref.y_r, ref.theta_r, ref.v_r, ref.omega_r, *error, *torques,
+        meas.psi_L, meas.psi_R, *internals,
     )  # fmt: skip
 
 
@@ -66,17 +64,17 @@ class _Names:
 
 
 CHANNELS: tuple[str, ...] = sample(
-    "t", _Names(), _Names(), ("e_x", "e_y", "e_theta"), ("tau_L", "tau_R"), _Names(),
+    "t", Truth._fields, _Names(), ("e_x", "e_y", "e_theta"), ("tau_L", "tau_R"), _Names(),
     INTERNAL_CHANNELS,
 )  # fmt: skip
-"""Trace channels, SI units: see docs/comparisons.md. Truth: x..theta, v, omega, skid_u, slip_*,
-mu_*, normal_*, contact_* (1.0/0.0), Fx_*, Fy_* (tangential wheel forces), slip_angle_*.
-Reference: x_r..omega_r; e_*: the tracking error. Measurement: psi_* (encoder rates).
+"""Trace channels, SI units (:data:`wmr_mj.sim.export.UNITS`). Truth: the fields of
+:class:`wmr_mj.types.Truth` (``contact_*`` as 1.0/0.0). Reference: x_r..omega_r; e_*: the
+tracking error. Measurement: psi_* (encoder rates).
 Controller: tau_* (commanded, saturated), and the common internals (NaN where a controller
 has none). A run's trace has after these the channels its controller declared."""
 
 
-_TRUTH_ROWS = [CHANNELS.index(f) for f in Truth._fields]
+_TRUTH_ROWS = slice(1, 1 + len(Truth._fields))
 """The rows of the truth's fields, in their order (a channel is named after its field)."""
 
 

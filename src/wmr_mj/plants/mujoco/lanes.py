@@ -15,7 +15,6 @@ import contextlib
 import math
 from collections.abc import Sequence
 from contextlib import AbstractContextManager
-from dataclasses import fields
 from itertools import chain
 from typing import Any
 
@@ -27,7 +26,7 @@ from .friction import FrictionSampler
 from .state import SIDES, BodyState, body_state
 from .worlds import Worlds
 
-_CONTACT_FIELDS = [i for i, f in enumerate(fields(BatchTruth)) if f.name.startswith("contact_")]
+_CONTACT_FIELDS = [i for i, f in enumerate(Truth._fields) if f.startswith("contact_")]
 
 Lane = list[Any]
 """A per-wheel quantity: ``[(B, 2) array]`` or ``[left, right]``."""
