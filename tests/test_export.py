@@ -14,6 +14,7 @@ import pytest
 from wmr_mj.cli import main
 from wmr_mj.sim import CHANNELS, simulate
 from wmr_mj.sim.export import UNITS, write_trace
+from wmr_mj.types import TRUTH_UNITS, Truth
 
 QUICK = ["--set", "duration=0.1", "--set", "eval_window=[0.0, 0.1]"]
 
@@ -31,6 +32,15 @@ def _same(a: np.ndarray, b: np.ndarray) -> bool:
 def test_every_channel_has_a_unit():
     assert list(UNITS) == list(CHANNELS)
     assert UNITS["t"] == "s" and UNITS["tau_L"] == "N m" and UNITS["slip_L"] == "1"
+
+
+def test_the_truth_channels_are_the_truths_fields_with_their_declared_units():
+    fields = Truth._fields
+    assert CHANNELS[1 : 1 + len(fields)] == fields  # together, in the record's order
+    assert list(TRUTH_UNITS) == list(fields)
+    assert {c: UNITS[c] for c in fields} == TRUTH_UNITS
+    assert TRUTH_UNITS["normal_L"] == "N" and TRUTH_UNITS["theta"] == "rad"
+    assert TRUTH_UNITS["slip_angle_R"] == "rad" and TRUTH_UNITS["skid_u"] == "m/s"
 
 
 def test_the_arrow_table_is_the_trace_with_units(run):

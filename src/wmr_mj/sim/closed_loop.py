@@ -30,20 +30,12 @@ from ..observe import Observer, Schedule
 from ..reference import make_reference
 from ..scenario import Scenario
 from ..sensors import Sensors
-from ..types import INTERNAL_CHANNELS, BatchRef, BatchTruth, RefSample, Truth
+from ..types import INTERNAL_CHANNELS, BatchRef, RefSample
 from .plant import build_group
 from .stops import Stops
 from .trace import CHANNELS, TraceWriter, as_batch, as_scalar, sample, take_measurement, take_ref
 
 Progress = Callable[[float], None]
-
-
-def _no_truth(size: int) -> Any:
-    """A truth of NaN: what a sample holds until its block's truth is filled in."""
-    if size == 1:
-        return Truth._make((math.nan,) * len(Truth._fields))
-    nan = np.full(size, np.nan)
-    return BatchTruth(*(nan,) * len(Truth._fields))
 
 
 def periods(scenario: Scenario) -> int:
@@ -225,7 +217,6 @@ class ClosedLoop:
         # each period; the trace's truth channels are filled from them a block at a time.
         block = getattr(self.plant, "truth_block", None) if record else None
         self._inputs = None if block is None else self.plant.truth_inputs
-        self._pending = None if block is None else _no_truth(B)
         inputs = 0 if self._inputs is None else len(self._inputs())
         declared = () if self.controllers is None else self.controllers.extra
         self._nans = (math.nan,) * (len(INTERNAL_CHANNELS) + len(declared))
@@ -299,7 +290,7 @@ class ClosedLoop:
         extra: Any = ()
         if self._inputs is not None:  # the truth's inputs now, the truth a block at a time
             extra = self._inputs()
-            tr = self._pending
+            tr = ()  # a sample without its truth: the trace computes it from ``extra``
             if self._seen == k:
                 e_x, e_y, e_th = self._state[1]
             else:  # the pose is the first three inputs

@@ -118,8 +118,9 @@ class TraceWriter:
     write every period.
 
     A plant that computes its truth a block at a time (``truth``: its ``truth_block``) gives
-    each sample the inputs of its truth instead (``extra``); the sample's truth channels are
-    then filled from them when the block goes into the buffers.
+    each sample without its truth (:func:`sample` of an empty truth) and the inputs of its
+    truth (``extra``) instead; the truth channels are filled from them when the block goes
+    into the buffers.
 
     Args:
         lengths: each member's periods (the buffer's columns).
@@ -147,13 +148,19 @@ class TraceWriter:
         """Periods written so far (in the buffers or in the block)."""
         self._k0 = 0
         self._truth = truth
-        self._width = C + (inputs if truth is not None else 0)
+        T = len(Truth._fields)
+        # with a truth block, a sample has no truth: t, then the channels after the truth's
+        self._rest = 1 + T if truth is not None else 1
+        self._width = C - T + inputs if truth is not None else C
+        """Values a lone member's sample holds."""
         if self.size == 1:
             self._flat: list[Any] = []
             self._extend = self._flat.extend
             self.write = self._write_floats
         else:
-            self._block = np.full((BLOCK_MANY, self._width, self.size), np.nan)
+            # a batch's block keeps a row for each channel: the truth's are filled at flush
+            rows = C + (inputs if truth is not None else 0)
+            self._block = np.full((BLOCK_MANY, rows, self.size), np.nan)
             self.write = self._write_arrays
 
     def _write_floats(self, row: tuple[Any, ...], extra: Sequence[Any] = ()) -> None:
@@ -169,7 +176,7 @@ class TraceWriter:
         blk = self._block[self.written - self._k0]
         blk[0] = row[0]
         C = self._C
-        blk[1:C] = row[1:]  # every channel but t a (B,) array (ClosedLoop.step): one copy
+        blk[self._rest : C] = row[1:]  # each a (B,) array (ClosedLoop.step): one copy
         if extra:
             blk[C:] = extra
         self.written += 1
@@ -186,9 +193,13 @@ class TraceWriter:
             buf = self.bufs[0]
             flat = np.fromiter(self._flat, np.float64, len(self._flat))
             rows = flat.reshape(k - k0, self._width).T  # (width, periods)
-            buf[:, k0:k] = rows[:C]
-            if truth is not None:
-                buf[_TRUTH_ROWS, k0:k] = truth(rows[C:])
+            if truth is None:
+                buf[:, k0:k] = rows[:C]
+            else:  # rows: t, the channels after the truth's, the truth's inputs
+                rest = C - self._rest
+                buf[0, k0:k] = rows[0]
+                buf[self._rest : C, k0:k] = rows[1 : 1 + rest]
+                buf[_TRUTH_ROWS, k0:k] = truth(rows[1 + rest :])
             self._flat.clear()
         else:
             block = self._block[: k - k0]
