@@ -46,7 +46,7 @@ class Run(Protocol):
 
     @property
     def trace(self) -> Mapping[str, np.ndarray]:
-        """Channel -> (periods,) float64 samples, in :data:`wmr_mj.sim.CHANNELS`' order."""
+        """Channel -> (periods,) float64 samples: :data:`wmr_mj.sim.CHANNELS`, then declared."""
         ...
 
 
