@@ -1,10 +1,12 @@
 """A run's trace as a table: Arrow, pandas, and Parquet or CSV files with the channels' units.
 
 One row a control period, one column a channel of :data:`wmr_mj.sim.CHANNELS` (float64, in
-that order). :data:`UNITS` gives each channel's SI unit; a Parquet file carries it in each
-column's field metadata (key ``unit``), with the run's scenario, controller and member in the
-file's metadata. A CSV file has one header line of channel names and nothing else, so that
-any reader takes it as it is (NaN is an empty field); its units are those of :data:`UNITS`.
+that order), then those its controller declared. :data:`UNITS` gives each common channel's SI
+unit, the controller's registration those it declared (:func:`units`); a Parquet file carries
+it in each column's field metadata (key ``unit``), with the run's scenario, controller and
+member in the file's metadata. A CSV file has one header line of channel names and nothing
+else, so that any reader takes it as it is (NaN is an empty field); its units are those of
+:func:`units`.
 pyarrow comes with rerun-sdk; pandas is needed only for :func:`to_frame`.
 """
 
@@ -15,7 +17,9 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Protocol
 
+from ..control import registry
 from ..errors import InputError
+from ..types import INTERNALS, TRUTH_UNITS
 
 if TYPE_CHECKING:
     import numpy as np
@@ -42,30 +46,21 @@ class Run(Protocol):
 
     @property
     def trace(self) -> Mapping[str, np.ndarray]:
-        """Channel -> (periods,) float64 samples, in :data:`wmr_mj.sim.CHANNELS`' order."""
+        """Channel -> (periods,) float64 samples: :data:`wmr_mj.sim.CHANNELS`, then declared."""
         ...
 
 
 UNITS: dict[str, str] = {
     "t": "s",
-    "x": "m", "y": "m", "theta": "rad",
+    **TRUTH_UNITS,
     "x_r": "m", "y_r": "m", "theta_r": "rad", "v_r": "m/s", "omega_r": "rad/s",
     "e_x": "m", "e_y": "m", "e_theta": "rad",
-    "v": "m/s", "omega": "rad/s", "skid_u": "m/s",
     "tau_L": "N m", "tau_R": "N m",
     "psi_L": "rad/s", "psi_R": "rad/s",
-    "slip_L": "1", "slip_R": "1",
-    "mu_L": "1", "mu_R": "1",
-    "normal_L": "N", "normal_R": "N",
-    "contact_L": "1", "contact_R": "1",
-    "Fx_L": "N", "Fx_R": "N", "Fy_L": "N", "Fy_R": "N",
-    "slip_angle_L": "rad", "slip_angle_R": "rad",
-    "v_c": "m/s", "omega_c": "rad/s",
-    "slip_L_hat": "1", "slip_R_hat": "1",
-    "d_hat_v": "N", "d_hat_omega": "N m",
-    "m_hat": "kg", "I_hat": "kg m^2",
+    **INTERNALS,
 }  # fmt: skip
-"""Channel -> SI unit (``"1"``: a ratio, a friction coefficient or a 1.0/0.0 flag)."""
+"""Channel -> SI unit (``"1"``: a ratio, a friction coefficient or a 1.0/0.0 flag), in the
+trace's order; the truth's and the common internals' as :mod:`wmr_mj.types` declares them."""
 
 FORMATS: dict[str, str] = {".parquet": "parquet", ".csv": "csv"}
 """File suffix -> trace file format."""
@@ -87,7 +82,18 @@ def trace_format(label: str, path: str | os.PathLike[str]) -> str:
 
 
 def _columns(run: Run) -> list[str]:
-    return list(run.trace)  # the trace's own order: that of CHANNELS
+    return list(run.trace)  # the trace's own order: that of CHANNELS, then the declared
+
+
+def units(run: Run) -> dict[str, str]:
+    """Each channel of ``run``'s trace -> its SI unit, in the trace's order.
+
+    Raises:
+        KeyError: a channel neither common nor declared by the run's controller.
+    """
+    spec = registry.controllers().get(run.controller)
+    declared = {} if spec is None else spec.channels
+    return {c: UNITS[c] if c in UNITS else declared[c] for c in _columns(run)}
 
 
 def to_arrow(run: Run) -> pa.Table:
@@ -99,8 +105,8 @@ def to_arrow(run: Run) -> pa.Table:
     import pyarrow as pa
 
     fields, arrays = [], []
-    for name in _columns(run):
-        fields.append(pa.field(name, pa.float64(), metadata={"unit": UNITS[name]}))
+    for name, unit in units(run).items():
+        fields.append(pa.field(name, pa.float64(), metadata={"unit": unit}))
         arrays.append(pa.array(run.trace[name], type=pa.float64()))
     meta = {
         "scenario": run.scenario.name,
@@ -125,7 +131,7 @@ def to_frame(run: Run) -> Any:
         ) from None
     names = _columns(run)
     frame = pd.DataFrame({name: run.trace[name] for name in names}, columns=names)
-    frame.attrs["units"] = {name: UNITS[name] for name in names}
+    frame.attrs["units"] = units(run)
     frame.attrs["scenario"], frame.attrs["controller"] = run.scenario.name, run.controller
     frame.attrs["member"] = run.scenario.member
     return frame

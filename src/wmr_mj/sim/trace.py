@@ -1,7 +1,9 @@
 """The trace: its channels, the writer that fills it, the result of a run.
 
 :func:`sample` is the one place that says which value goes into which channel, in which order;
-:data:`CHANNELS` is read off it. A run's trace is one (channels, periods) float64 buffer whose
+:data:`CHANNELS` is read off it. The truth's channels are the fields of
+:class:`wmr_mj.types.Truth`, by name and in their order: a new truth field is a new channel.
+A run's trace is one (channels, periods) float64 buffer whose
 rows are the channels; ``Run.trace`` maps each channel to its row (a view).
 :class:`TraceWriter` collects the samples of every member of a batch a block of periods at a
 time and hands out each member's trace (so far, for observers; at the end, cut to the
@@ -40,20 +42,17 @@ def sample(
 
     Args:
         t: the period's time, s.
-        truth: the plant's truth (:class:`wmr_mj.types.Truth` or ``BatchTruth``).
+        truth: the plant's truth (:class:`wmr_mj.types.Truth`, of floats or (B,) arrays).
         ref: the reference sample.
         error: ``(e_x, e_y, e_theta)``, the tracking error of eq. (13).
         torques: ``(tau_L, tau_R)`` commanded, N m.
         meas: what the controllers read.
-        internals: the controllers' internals in :data:`INTERNAL_CHANNELS` order.
+        internals: the controllers' internals in :data:`INTERNAL_CHANNELS` order, then the
+            channels they declared (the writer's ``extra``).
     """
-    tr = truth
     return (
-        t, tr.x, tr.y, tr.theta, ref.x_r, ref.y_r, ref.theta_r, ref.v_r, ref.omega_r,
-        *error, tr.v, tr.omega, tr.skid_u, *torques, meas.psi_L, meas.psi_R,
-        tr.slip_L, tr.slip_R, tr.mu_L, tr.mu_R, tr.normal_L, tr.normal_R,
-        tr.contact_L, tr.contact_R, tr.Fx_L, tr.Fx_R, tr.Fy_L, tr.Fy_R,
-        tr.slip_angle_L, tr.slip_angle_R, *internals,
+        t, *truth, ref.x_r, ref.y_r, ref.theta_r, ref.v_r, ref.omega_r, *error, *torques,
+        meas.psi_L, meas.psi_R, *internals,
     )  # fmt: skip
 
 
@@ -65,17 +64,17 @@ class _Names:
 
 
 CHANNELS: tuple[str, ...] = sample(
-    "t", _Names(), _Names(), ("e_x", "e_y", "e_theta"), ("tau_L", "tau_R"), _Names(),
+    "t", Truth._fields, _Names(), ("e_x", "e_y", "e_theta"), ("tau_L", "tau_R"), _Names(),
     INTERNAL_CHANNELS,
 )  # fmt: skip
-"""Trace channels, SI units: see docs/comparisons.md. Truth: x..theta, v, omega, skid_u, slip_*,
-mu_*, normal_*, contact_* (1.0/0.0), Fx_*, Fy_* (tangential wheel forces), slip_angle_*.
-Reference: x_r..omega_r; e_*: the tracking error. Measurement: psi_* (encoder rates).
-Controller: tau_* (commanded, saturated), and the internals (NaN where a controller has
-none)."""
+"""Trace channels, SI units (:data:`wmr_mj.sim.export.UNITS`). Truth: the fields of
+:class:`wmr_mj.types.Truth` (``contact_*`` as 1.0/0.0). Reference: x_r..omega_r; e_*: the
+tracking error. Measurement: psi_* (encoder rates).
+Controller: tau_* (commanded, saturated), and the common internals (NaN where a controller
+has none). A run's trace has after these the channels its controller declared."""
 
 
-_TRUTH_ROWS = [CHANNELS.index(f) for f in Truth._fields]
+_TRUTH_ROWS = slice(1, 1 + len(Truth._fields))
 """The rows of the truth's fields, in their order (a channel is named after its field)."""
 
 
@@ -119,13 +118,18 @@ class TraceWriter:
     write every period.
 
     A plant that computes its truth a block at a time (``truth``: its ``truth_block``) gives
-    each sample the inputs of its truth instead (``extra``); the sample's truth channels are
-    then filled from them when the block goes into the buffers.
+    each sample without its truth (:func:`sample` of an empty truth) and the inputs of its
+    truth (``extra``) instead; the truth channels are filled from them when the block goes
+    into the buffers.
 
     Args:
         lengths: each member's periods (the buffer's columns).
         truth: the plant's ``truth_block``, or None (the samples hold the truth itself).
         inputs: how many values :meth:`write` takes in ``extra`` (with ``truth``).
+        extra: the channels the batch's controllers declared, after :data:`CHANNELS`.
+
+    Attributes:
+        channels: the buffers' rows: :data:`CHANNELS`, then ``extra``.
     """
 
     def __init__(
@@ -133,8 +137,10 @@ class TraceWriter:
         lengths: Sequence[int],
         truth: Callable[[np.ndarray], Sequence[Any]] | None = None,
         inputs: int = 0,
+        extra: Sequence[str] = (),
     ) -> None:
-        C = self._C = len(CHANNELS)
+        self.channels: tuple[str, ...] = (*CHANNELS, *extra)
+        C = self._C = len(self.channels)
         self.size = len(lengths)
         self.bufs = [np.full((C, int(n)), np.nan) for n in lengths]
         self.lengths = [int(n) for n in lengths]
@@ -142,13 +148,19 @@ class TraceWriter:
         """Periods written so far (in the buffers or in the block)."""
         self._k0 = 0
         self._truth = truth
-        self._width = C + (inputs if truth is not None else 0)
+        T = len(Truth._fields)
+        # with a truth block, a sample has no truth: t, then the channels after the truth's
+        self._rest = 1 + T if truth is not None else 1
+        self._width = C - T + inputs if truth is not None else C
+        """Values a lone member's sample holds."""
         if self.size == 1:
             self._flat: list[Any] = []
             self._extend = self._flat.extend
             self.write = self._write_floats
         else:
-            self._block = np.full((BLOCK_MANY, self._width, self.size), np.nan)
+            # a batch's block keeps a row for each channel: the truth's are filled at flush
+            rows = C + (inputs if truth is not None else 0)
+            self._block = np.full((BLOCK_MANY, rows, self.size), np.nan)
             self.write = self._write_arrays
 
     def _write_floats(self, row: tuple[Any, ...], extra: Sequence[Any] = ()) -> None:
@@ -164,7 +176,7 @@ class TraceWriter:
         blk = self._block[self.written - self._k0]
         blk[0] = row[0]
         C = self._C
-        blk[1:C] = row[1:]  # every channel but t a (B,) array (ClosedLoop.step): one copy
+        blk[self._rest : C] = row[1:]  # each a (B,) array (ClosedLoop.step): one copy
         if extra:
             blk[C:] = extra
         self.written += 1
@@ -181,9 +193,13 @@ class TraceWriter:
             buf = self.bufs[0]
             flat = np.fromiter(self._flat, np.float64, len(self._flat))
             rows = flat.reshape(k - k0, self._width).T  # (width, periods)
-            buf[:, k0:k] = rows[:C]
-            if truth is not None:
-                buf[_TRUTH_ROWS, k0:k] = truth(rows[C:])
+            if truth is None:
+                buf[:, k0:k] = rows[:C]
+            else:  # rows: t, the channels after the truth's, the truth's inputs
+                rest = C - self._rest
+                buf[0, k0:k] = rows[0]
+                buf[self._rest : C, k0:k] = rows[1 : 1 + rest]
+                buf[_TRUTH_ROWS, k0:k] = truth(rows[1 + rest :])
             self._flat.clear()
         else:
             block = self._block[: k - k0]
@@ -202,12 +218,24 @@ class TraceWriter:
         self.flush()
         return self.bufs[member]
 
-    def trace(self, member: int, used: int) -> dict[str, np.ndarray]:
-        """Member ``member``'s trace of its first ``used`` periods (the rest freed)."""
+    def trace(
+        self, member: int, used: int, keep: Sequence[str] | None = None
+    ) -> dict[str, np.ndarray]:
+        """Member ``member``'s trace of its first ``used`` periods (the rest freed).
+
+        Args:
+            member: the member's index.
+            used: the periods it ran.
+            keep: the channels its trace holds, in :attr:`channels` order (None: all).
+        """
         buf = self.buffer(member)
         if used < buf.shape[1]:
             buf = buf[:, :used].copy()
-        return {c: buf[i] for i, c in enumerate(CHANNELS)}
+        channels = self.channels
+        if keep is None or len(keep) == len(channels):
+            return {c: buf[i] for i, c in enumerate(channels)}
+        wanted = set(keep)
+        return {c: buf[i] for i, c in enumerate(channels) if c in wanted}
 
 
 _MEAS_FIELDS = tuple(f.name for f in fields(BatchMeasurement))[1:]
