@@ -42,6 +42,7 @@ nav:
   - Getting started: getting-started.md
   - Scenarios: scenarios.md
   - Scenario families: families.md
+  - The family study: family-study.md
   - Controllers: controllers.md
   - Comparisons and statistics: comparisons.md
   - Sweeps: sweeps.md

@@ -49,6 +49,25 @@ def comparison(chunk: int) -> tuple[float, Any]:
     return time.process_time() - start, runs
 
 
+def replay(scenario: Any, tau: np.ndarray, n: int) -> float:
+    """CPU seconds of bare MuJoCo stepping ``scenario``'s model ``n`` physics steps from its
+    settled state, under the torques ``tau`` (one row a control period, held over its physics
+    steps; the last row held on past the end)."""
+    plant: Any = build_plant(scenario)
+    model, data = plant.model, plant.data
+    sub = round(scenario.plant.control_dt / scenario.plant.physics_dt)
+    held = np.repeat(tau, sub, axis=0)
+    if len(held) < n:
+        held = np.concatenate([held, np.repeat(held[-1:], n - len(held), axis=0)])
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    state0 = np.empty(mujoco.mj_stateSize(model, spec))
+    mujoco.mj_getState(model, data, state0, spec)
+    out = np.empty((1, n, state0.size))
+    start = time.process_time()
+    rollout.rollout(model, data, state0[None], held[:n][None], state=out)
+    return time.process_time() - start
+
+
 def bare(runs: Any) -> tuple[float, int]:
     """CPU seconds of bare MuJoCo replaying every member's torques, and the robot-steps."""
     from wmr_mj.experiments.ensemble import ensemble
@@ -62,20 +81,7 @@ def bare(runs: Any) -> tuple[float, int]:
             tau = np.column_stack([nominal["tau_L"], nominal["tau_R"]])
             for m, member_run in zip(members, runs[name][controller], strict=True):
                 n = int(member_run.metrics["physics_steps"])
-                plant: Any = build_plant(m)
-                model, data = plant.model, plant.data
-                sub = round(m.plant.control_dt / m.plant.physics_dt)
-                held = np.repeat(tau, sub, axis=0)
-                if len(held) < n:
-                    held = np.concatenate([held, np.repeat(held[-1:], n - len(held), axis=0)])
-                control = held[:n][None]
-                spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
-                state0 = np.empty(mujoco.mj_stateSize(model, spec))
-                mujoco.mj_getState(model, data, state0, spec)
-                out = np.empty((1, n, state0.size))
-                start = time.process_time()
-                rollout.rollout(model, data, state0[None], control, state=out)
-                total += time.process_time() - start
+                total += replay(m, tau, n)
                 steps += n
     return total, steps
 

@@ -21,14 +21,12 @@ import os
 import time
 from typing import Any
 
-import mujoco
 import numpy as np
-from mujoco import rollout
 
+from bench_compare import replay
 from wmr_mj.experiments.engine import CHUNK, LocalEngine
 from wmr_mj.experiments.family import load_family
 from wmr_mj.experiments.results import run_ensembles, work_chunks
-from wmr_mj.sim import build_plant
 
 CONTROLLERS = ("paper", "paper_tc", "uncompensated", "no_dob", "kanayama_pi")
 
@@ -51,19 +49,7 @@ def measure(name: str, members: int, duration: float | None) -> dict[str, Any]:
         tau = np.column_stack([nominal["tau_L"], nominal["tau_R"]])
         for scenario, member_run in zip(draws, runs[family.name][controller], strict=True):
             n = int(member_run.metrics["physics_steps"])
-            plant: Any = build_plant(scenario)
-            model, data = plant.model, plant.data
-            sub = round(scenario.plant.control_dt / scenario.plant.physics_dt)
-            held = np.repeat(tau, sub, axis=0)
-            if len(held) < n:
-                held = np.concatenate([held, np.repeat(held[-1:], n - len(held), axis=0)])
-            spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
-            state0 = np.empty(mujoco.mj_stateSize(model, spec))
-            mujoco.mj_getState(model, data, state0, spec)
-            out = np.empty((1, n, state0.size))
-            t0 = time.process_time()
-            rollout.rollout(model, data, state0[None], held[:n][None], state=out)
-            bare_s += time.process_time() - t0
+            bare_s += replay(scenario, tau, n)
             steps += n
     return {
         "family": name,

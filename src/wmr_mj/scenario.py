@@ -233,20 +233,33 @@ def bundled_names() -> list[str]:
 
 def resolve(path_or_name: str | Path) -> tuple[Path, str]:
     """Map a path or a bundled scenario's name to ``(file, source label)``."""
+    return resolve_file(path_or_name, bundled_dir(), "scenario")
+
+
+def resolve_file(path_or_name: str | Path, folder: Path, what: str) -> tuple[Path, str]:
+    """Map a path, or the name of a ``.toml`` file in ``folder``, to ``(file, source label)``.
+
+    Args:
+        path_or_name: a path (a ``.toml`` suffix or a ``/`` says so), or a bundled name.
+        folder: where the bundled files are.
+        what: the kind of file, for messages (``"scenario"``, ``"family"``).
+
+    Raises:
+        InputError: a folder, a missing file, or an unknown name (listing the bundled ones).
+    """
     text = str(path_or_name)
     path = Path(text)
     if path.suffix == ".toml" or path.is_file() or "/" in text:
         if path.is_dir():
-            raise InputError(f"{text}: is a folder; expected a scenario file")
+            raise InputError(f"{text}: is a folder; expected a {what} file")
         if not path.is_file():
-            raise InputError(f"{text}: no such scenario file")
+            raise InputError(f"{text}: no such {what} file")
         return path, str(path)
-    candidate = bundled_dir() / f"{text}.toml"
+    candidate = folder / f"{text}.toml"
     if candidate.is_file():
         return candidate, f"bundled:{text}"
-    raise InputError(
-        f"unknown scenario {text!r}; expected a .toml path or one of: {', '.join(bundled_names())}"
-    )
+    names = ", ".join(sorted(p.stem for p in folder.glob("*.toml")))
+    raise InputError(f"unknown {what} {text!r}; expected a .toml path or one of: {names}")
 
 
 # --------------------------------------------------------------------------- loading

@@ -42,7 +42,7 @@ import numpy as np
 from ..config.tomlfile import read_toml
 from ..errors import InputError
 from ..reference import make_reference
-from ..scenario import Scenario, load_scenario
+from ..scenario import Scenario, load_scenario, resolve_file
 from .distributions import Distribution, parse
 from .ensemble import member
 
@@ -224,20 +224,7 @@ def bundled_names() -> list[str]:
 
 def resolve(path_or_name: str | Path) -> tuple[Path, str]:
     """Map a path or a bundled family's name to ``(file, source label)``."""
-    text = str(path_or_name)
-    path = Path(text)
-    if path.suffix == ".toml" or "/" in text or path.is_file():
-        if path.is_dir():
-            raise InputError(f"{text}: is a folder; expected a family file")
-        if not path.is_file():
-            raise InputError(f"{text}: no such family file")
-        return path, str(path)
-    candidate = bundled_dir() / f"{text}.toml"
-    if candidate.is_file():
-        return candidate, f"bundled:{text}"
-    raise InputError(
-        f"unknown family {text!r}; expected a .toml path or one of: {', '.join(bundled_names())}"
-    )
+    return resolve_file(path_or_name, bundled_dir(), "family")
 
 
 def _base_ref(base: Any, file: Path, label: str) -> str:
