@@ -16,6 +16,8 @@ what ``.ci/run`` runs). Naming files or tests (``pytest tests/test_camera.py``) 
 from __future__ import annotations
 
 import contextlib
+import importlib
+import re
 import shutil
 import sys
 from collections.abc import Callable
@@ -96,6 +98,30 @@ def short() -> Callable[..., Any]:
 def wmr_mj_exe() -> str:
     """The ``wmr-mj`` console script of this environment."""
     return shutil.which("wmr-mj") or str(Path(sys.executable).with_name("wmr-mj"))
+
+
+# ------------------------------------------------------------------ the docs' controller
+
+
+def controllers_page_module() -> str:
+    """The module of docs/controllers.md's "Adding a controller" section, as its text."""
+    page = Path(__file__).resolve().parents[1] / "docs" / "controllers.md"
+    section = page.read_text(encoding="utf-8").split("## Adding a controller", 1)[1]
+    (code,) = re.findall(r"```python\n(.*?)```", section.split("\n## ", 1)[0], flags=re.S)
+    return code
+
+
+@pytest.fixture
+def my_pd(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Any:
+    """The docs' example controller module, imported (it registers ``pd``; removed after)."""
+    from wmr_mj.control import registry
+
+    (tmp_path / "my_pd.py").write_text(controllers_page_module(), encoding="utf-8")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    module = importlib.import_module("my_pd")
+    yield module
+    registry.unregister("pd")
+    sys.modules.pop("my_pd", None)
 
 
 # --------------------------------------------------------------------------- small values

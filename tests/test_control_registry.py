@@ -2,9 +2,7 @@
 
 from __future__ import annotations
 
-import importlib
 import re
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -12,24 +10,6 @@ import pytest
 
 import wmr_mj
 from wmr_mj.control import registry
-
-PAGE = Path(__file__).resolve().parents[1] / "docs" / "controllers.md"
-
-
-def _section_module() -> str:
-    section = PAGE.read_text(encoding="utf-8").split("## Adding a controller", 1)[1]
-    (code,) = re.findall(r"```python\n(.*?)```", section.split("\n## ", 1)[0], flags=re.S)
-    return code
-
-
-@pytest.fixture
-def my_pd(tmp_path, monkeypatch):
-    (tmp_path / "my_pd.py").write_text(_section_module(), encoding="utf-8")
-    monkeypatch.syspath_prepend(str(tmp_path))
-    module = importlib.import_module("my_pd")
-    yield module
-    registry.unregister("pd")
-    sys.modules.pop("my_pd", None)
 
 
 def test_readme_controller_runs_alone_and_batched(my_pd) -> None:

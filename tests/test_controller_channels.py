@@ -2,11 +2,9 @@
 
 from __future__ import annotations
 
-import importlib
 import os
 import re
 import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -16,28 +14,12 @@ import pytest
 from rerun.chunk import RrdReader
 
 import wmr_mj
+from conftest import controllers_page_module
 from wmr_mj.control import registry
 from wmr_mj.sim import CHANNELS
 from wmr_mj.sim.export import write_trace
 
-PAGE = Path(__file__).resolve().parents[1] / "docs" / "controllers.md"
 SHORT = {"duration": 0.4, "eval_window": [0.0, 0.4]}
-
-
-def _section_module() -> str:
-    section = PAGE.read_text(encoding="utf-8").split("## Adding a controller", 1)[1]
-    (code,) = re.findall(r"```python\n(.*?)```", section.split("\n## ", 1)[0], flags=re.S)
-    return code
-
-
-@pytest.fixture
-def my_pd(tmp_path, monkeypatch):
-    (tmp_path / "my_pd.py").write_text(_section_module(), encoding="utf-8")
-    monkeypatch.syspath_prepend(str(tmp_path))
-    module = importlib.import_module("my_pd")
-    yield module
-    registry.unregister("pd")
-    sys.modules.pop("my_pd", None)
 
 
 def test_declared_channels_reach_the_trace_the_table_and_the_recording(my_pd, tmp_path):
@@ -143,7 +125,7 @@ def _plugin(root: Path, module: str, code: str) -> dict[str, str]:
 
 @pytest.mark.slow
 def test_an_entry_point_controller_runs_from_the_command_line(tmp_path, wmr_mj_exe):
-    env = _plugin(tmp_path, "my_pd", _section_module())
+    env = _plugin(tmp_path, "my_pd", controllers_page_module())
     listed = subprocess.run([wmr_mj_exe, "list"], capture_output=True, text=True, env=env)
     assert listed.returncode == 0, listed.stderr
     assert re.search(r"^  pd +force and moment proportional", listed.stdout, flags=re.M)
