@@ -76,7 +76,10 @@ def cell(st: dict[str, Any]) -> str:
     if st["n"] == 0:
         return "n/a"
     lo, hi = st["ci95"]
-    text = f"{st['mean_diff'] * 1e3:+.1f} [{lo * 1e3:+.1f}, {hi * 1e3:+.1f}]"
+    if math.isfinite(lo) and math.isfinite(hi):
+        text = f"{st['mean_diff'] * 1e3:+.1f} [{lo * 1e3:+.1f}, {hi * 1e3:+.1f}]"
+    else:
+        text = f"{st['mean_diff'] * 1e3:+.1f} (no interval: {st['n']} pair)"
     return text + (f", div {st['div'][0]}/{st['div'][1]}" if any(st["div"]) else "")
 
 
