@@ -11,7 +11,7 @@ from .common import EXIT_OK
 def cmd_list(args: argparse.Namespace) -> int:
     """``wmr-mj list``: bundled scenarios, families and controllers, one line each."""
     from ..control import registry
-    from ..experiments.family import describe_all as describe_families
+    from ..experiments.family_files import describe_all as describe_families
     from ..scenario import describe_all
 
     scenarios = describe_all()

@@ -33,7 +33,6 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from importlib import resources
 from pathlib import Path
 from typing import Any
 
@@ -45,6 +44,7 @@ from ..reference import make_reference
 from ..scenario import Scenario, load_scenario, resolve_file
 from .distributions import Distribution, parse
 from .ensemble import member
+from .family_files import bundled_dir
 
 ATTEMPTS = 16
 """Attempts a draw gets before its family is refused."""
@@ -212,16 +212,6 @@ def _patch_summary(patches: list[dict[str, Any]]) -> dict[str, Any]:
 # --------------------------------------------------------------------------- files
 
 
-def bundled_dir() -> Path:
-    """Folder of the bundled families inside the installed package."""
-    return Path(str(resources.files("wmr_mj") / "families"))
-
-
-def bundled_names() -> list[str]:
-    """Names of the bundled families, sorted."""
-    return sorted(p.stem for p in bundled_dir().glob("*.toml"))
-
-
 def resolve(path_or_name: str | Path) -> tuple[Path, str]:
     """Map a path or a bundled family's name to ``(file, source label)``."""
     return resolve_file(path_or_name, bundled_dir(), "family")
@@ -322,12 +312,3 @@ def load_family(path_or_name: str | Path, overrides: Mapping[str, Any] | None = 
     path, label = resolve(path_or_name)
     raw = read_toml(path, label)
     return from_dict(raw, path, label, overrides)
-
-
-def describe_all() -> list[tuple[str, str]]:
-    """``(name, description)`` of every bundled family."""
-    out = []
-    for name in bundled_names():
-        raw = read_toml(bundled_dir() / f"{name}.toml", f"bundled:{name}")
-        out.append((name, str(raw.get("description", ""))))
-    return out
