@@ -23,8 +23,9 @@ from ...errors import ParamError
 from ..ground import ground_of
 from ..timing import whole_steps
 from .contact import ContactLaw, TireContact, check_stiffness
+from .float_lanes import FloatLanes
 from .friction import FrictionSampler
-from .lanes import ArrayLanes, FloatLanes, col
+from .lanes import ArrayLanes, Lanes, col
 from .motor import saturate, torque_speed_limit
 from .stepping import PeriodStepper
 from .truth import truth_fields
@@ -51,7 +52,7 @@ class MujocoRobots:
         physics_dt: physics step, s, in (0, 0.001].
         textures: keep the models' textures (False for a batch nobody renders: 1.4 MB a
             member less, the same physics).
-        lone: one member on Python floats (:class:`~.lanes.FloatLanes`).
+        lone: one member on Python floats (:class:`~.float_lanes.FloatLanes`).
 
     Raises:
         ParamError: for a physics step out of range, solver time constants shorter than two
@@ -82,7 +83,7 @@ class MujocoRobots:
         self.grounds = [ground_of(m.terrain) for m in members]
         if len(set(self.grounds)) != 1:
             raise ValueError(f"one ground per batch, got {sorted(map(str, set(self.grounds)))}")
-        L: Any = FloatLanes(w) if lone else ArrayLanes(w)
+        L: Lanes = FloatLanes(w) if lone else ArrayLanes(w)
         self.lanes = L
         n = len(members)
         self._r_each = L.members([m.robot.r for m in members])  # m

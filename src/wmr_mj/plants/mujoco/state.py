@@ -2,7 +2,7 @@
 
 One implementation of the rotation of a free body from its ``qpos`` quaternion and of the
 wheel hubs' positions and ground velocities. Every field and law works on a Python float (one
-robot, :class:`~wmr_mj.plants.mujoco.lanes.FloatLanes`) or on a (B,) array (B
+robot, :class:`~wmr_mj.plants.mujoco.float_lanes.FloatLanes`) or on a (B,) array (B
 members, :class:`~wmr_mj.plants.mujoco.lanes.ArrayLanes`) with the same bits, as
 :mod:`wmr_mj.ops` has it. Per-wheel laws take ``side``: ``+1.0`` (left) or ``-1.0`` (right)
 for a float, :data:`SIDES` for a batch (the result is then (B, 2), the left wheel in column 0).
