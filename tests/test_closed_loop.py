@@ -69,3 +69,23 @@ def test_the_traces_truth_a_block_at_a_time_is_the_truth_of_each_period(
             assert np.array_equal(np.signbit(got), np.signbit(want)), f"{field} at period {k}"
         tau_L, tau_R, internals = loop.control(meas, ref)
         loop.step(tau_L, tau_R, meas, ref, internals)
+
+
+@pytest.mark.parametrize("name", ["dry_circle", "paper_ideal"])
+def test_a_lone_plant_is_a_plant_of_one_on_floats(short, name: str) -> None:
+    from wmr_mj.sim.plant import build_group
+
+    s = short(name, 0.1)
+    plant, dt = build_group([s]), s.plant.control_dt
+    assert plant.size == 1
+    plant.apply(1.0, 1.2)
+    before = plant.measure()
+    plant.advance(dt, False)  # a member left out of the period stays where it was
+    assert plant.measure() == before and plant.physics_steps == 0
+    plant.advance(dt, True)
+    moved = plant.measure()
+    assert isinstance(moved.x, float) and moved.psi_L != before.psi_L
+    assert plant.physics_steps > 0 and plant.problems() == {}
+    plant.apply(float("nan"), 0.0)
+    plant.advance(dt, True)
+    assert list(plant.problems()) == [0]

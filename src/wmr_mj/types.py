@@ -175,40 +175,6 @@ class RefSample(NamedTuple):
     domega_r: float
 
 
-class Plant(Protocol):
-    """A simulated robot: MuJoCo or the paper's ideal model."""
-
-    @property
-    def time(self) -> float:
-        """Simulated time, s."""
-        ...
-
-    @property
-    def physics_steps(self) -> int:
-        """Physics (integrator) steps taken so far."""
-        ...
-
-    def apply(self, tau_L: float, tau_R: float) -> None:
-        """Set wheel torques (N m) for the next ``advance``; saturates at the torque limit."""
-        ...
-
-    def advance(self, dt: float) -> None:
-        """Integrate one control period of ``dt`` seconds (a whole number of physics steps)."""
-        ...
-
-    def measure(self) -> Measurement:
-        """Ideal sensor readings now (noise and latency are added by :mod:`wmr_mj.sensors`)."""
-        ...
-
-    def truth(self) -> Truth[float]:
-        """Ground truth now."""
-        ...
-
-    def problem(self) -> str | None:
-        """A reason to stop the run (non-finite state, solver instability), or None."""
-        ...
-
-
 INTERNALS: dict[str, str] = {
     "v_c": "m/s",
     "omega_c": "rad/s",
@@ -273,9 +239,12 @@ class BatchRef:
     domega_r: np.ndarray
 
 
-class BatchPlant(Protocol):
+class Plant(Protocol):
     """B simulated robots of one model structure (same kind, physics and control step).
 
+    Every per-member value in and out is a (B,) array, or a float for a plant of one member
+    on floats (a lone robot: :class:`~wmr_mj.plants.mujoco.MujocoPlant`,
+    :class:`~wmr_mj.plants.ideal.IdealPlant`), which gives the bits a batch gives its member.
     Members may differ in robot mass and inertia, initial pose, friction field and tyre
     parameters. A member that stopped (diverged, or its run ended) is left out of ``advance``
     by ``active`` and its state stays as it was.
@@ -287,23 +256,26 @@ class BatchPlant(Protocol):
         ...
 
     @property
-    def physics_steps(self) -> np.ndarray:
-        """Physics steps each member has taken so far, (B,) int64."""
+    def physics_steps(self) -> Any:
+        """Physics steps each member has taken so far: (B,) int64, or an int."""
         ...
 
-    def apply(self, tau_L: np.ndarray, tau_R: np.ndarray) -> None:
-        """Command wheel torques, (B,) N m each, for the next ``advance``; saturates."""
+    def apply(self, tau_L: Any, tau_R: Any) -> None:
+        """Command wheel torques, N m a member, for the next ``advance``; saturates."""
         ...
 
-    def advance(self, dt: float, active: np.ndarray) -> None:
-        """Integrate one control period ``dt`` (s) for the members where ``active`` (B,) is true."""
+    def advance(self, dt: float, active: Any) -> None:
+        """Integrate one control period ``dt`` (s) for the members where ``active`` is true.
+
+        ``active`` is a (B,) bool array, or a bool for a plant on floats.
+        """
         ...
 
-    def measure(self) -> BatchMeasurement:
-        """Ideal sensor readings of every member now."""
+    def measure(self) -> Any:
+        """Ideal sensor readings now: a :class:`BatchMeasurement` or a :class:`Measurement`."""
         ...
 
-    def truth(self) -> BatchTruth:
+    def truth(self) -> Truth[Any]:
         """Ground truth of every member now."""
         ...
 

@@ -2,7 +2,7 @@
 
 The kinds are registered by name in :mod:`.kinds` (:data:`PLANTS`).
 :func:`structure_key` tells which scenarios can share one batch; :func:`build_batch` builds the
-:class:`wmr_mj.types.BatchPlant` for them (each member from ``scenario.plant_robot``, at its own
+:class:`wmr_mj.types.Plant` for them (each member from ``scenario.plant_robot``, at its own
 initial pose, on its own terrain, with its own plant parameters).
 """
 
@@ -16,7 +16,7 @@ from .kinds import PLANTS, PlantKind, plant_kind, register_plant
 
 if TYPE_CHECKING:
     from ..scenario import Scenario
-    from ..types import BatchPlant
+    from ..types import Plant
 
 
 def structure_key(scenario: Scenario) -> Hashable:
@@ -33,7 +33,7 @@ def structure_key(scenario: Scenario) -> Hashable:
     return (p.kind, p.physics_dt, p.control_dt, robot.r, robot.b, own)
 
 
-def build_batch(scenarios: Sequence[Scenario]) -> BatchPlant:
+def build_batch(scenarios: Sequence[Scenario]) -> Plant:
     """The batched plant of ``scenarios``, member ``i`` built from ``scenarios[i]``.
 
     The MuJoCo members' models leave out the textures (nobody renders a batch; the scalar

@@ -190,7 +190,7 @@ _PARAM_FIELDS = (
 class BatchIdealPlant:
     """B copies of the paper's ideal model, integrated together by RK4 over (B,) arrays.
 
-    Implements :class:`wmr_mj.types.BatchPlant`; each member has its own robot, options and
+    Implements :class:`wmr_mj.types.Plant`; each member has its own robot, options and
     initial pose, one RK4 step ``physics_dt`` for all. Torques are held over each advance.
 
     Args:
@@ -313,7 +313,7 @@ _ONE = np.ones(1, dtype=bool)
 
 
 class IdealPlant:
-    """The paper's ideal model as a :class:`~wmr_mj.types.Plant`: a batch of one.
+    """The paper's ideal model as a :class:`~wmr_mj.types.Plant` of one, floats in and out.
 
     Args:
         robot: the true robot (``r``, ``b``, ``m``, ``I``, ``torque_limit``).
@@ -330,6 +330,9 @@ class IdealPlant:
         self.params = params
         self.batch = BatchIdealPlant([robot], [params], physics_dt, [initial])
         self._h = physics_dt
+
+    size = 1
+    """The number of members."""
 
     @property
     def time(self) -> float:
@@ -356,9 +359,10 @@ class IdealPlant:
         tau = self.batch.applied[:, 0].tolist()
         return tau[0], tau[1]
 
-    def advance(self, dt: float) -> None:
-        """Integrate ``dt`` seconds, a whole number of ``physics_dt`` steps."""
-        self.batch.advance(dt, _ONE)
+    def advance(self, dt: float, active: bool = True) -> None:
+        """Integrate ``dt`` seconds, a whole number of ``physics_dt`` steps, if ``active``."""
+        if active:
+            self.batch.advance(dt, _ONE)
 
     def measure(self) -> Measurement:
         """Ideal sensors: pose, pose rates, gyro, encoder angles and rates."""
@@ -370,6 +374,10 @@ class IdealPlant:
         t = self.batch.truth()
         v = {k: float(getattr(t, k)[0]) for k in Truth._fields if not k.startswith("contact")}
         return Truth(**v, contact_L=True, contact_R=True)
+
+    def problems(self) -> dict[int, str]:
+        """``{0: why}`` if the state is no longer finite, else empty."""
+        return self.batch.problems()
 
     def problem(self) -> str | None:
         """Return a message if the state is no longer finite, else None."""

@@ -17,7 +17,7 @@ from ..errors import WmrError
 
 if TYPE_CHECKING:
     from ..scenario import Scenario
-    from ..types import BatchPlant, Plant
+    from ..types import Plant
 
 
 @dataclass(frozen=True)
@@ -38,7 +38,7 @@ class PlantKind:
     params_cls: Callable[[], type]
     structure: Callable[[Scenario], Hashable]
     build: Callable[[Scenario], Plant]
-    build_batch: Callable[[Sequence[Scenario]], BatchPlant]
+    build_batch: Callable[[Sequence[Scenario]], Plant]
     settle_time: Callable[[Scenario], float]
 
 
@@ -79,7 +79,7 @@ def _mujoco_plant(s: Scenario) -> Plant:
     return MujocoPlant(s.plant_robot, s.terrain, p.mujoco, p.physics_dt, s.initial)
 
 
-def _mujoco_batch(scenarios: Sequence[Scenario]) -> BatchPlant:
+def _mujoco_batch(scenarios: Sequence[Scenario]) -> Plant:
     from .mujoco import BatchMujocoPlant, Member
 
     members = [Member(s.plant_robot, s.terrain, s.plant.mujoco, s.initial) for s in scenarios]
@@ -114,7 +114,7 @@ def _ideal_plant(s: Scenario) -> Plant:
     return IdealPlant(s.plant_robot, s.plant.ideal, s.plant.physics_dt, s.initial)
 
 
-def _ideal_batch(scenarios: Sequence[Scenario]) -> BatchPlant:
+def _ideal_batch(scenarios: Sequence[Scenario]) -> Plant:
     from .ideal import BatchIdealPlant
 
     return BatchIdealPlant(

@@ -6,11 +6,12 @@ for torques, records the sample (truth, measurement, controller internals, the t
 to be applied), tests it (:mod:`.stops`), applies the torques and advances the plant by one
 control period. The controllers never read truth; truth goes only to the trace.
 
-One loop serves every batch size: a batch of one runs on its scalar plant with floats, a
-larger batch on the batched plant with (B,) arrays, through the same code (the laws are
-written over :mod:`wmr_mj.ops`, with the same bits either way). Members of one controller
-factory next to each other share one batched controller. A member that stops, stops alone:
-its trace ends at that sample, and the plant leaves it where it was.
+One loop serves every batch size: a batch of one runs on floats (its plant, sensors,
+reference and controllers), a larger batch on (B,) arrays, through the same code (the laws
+are written over :mod:`wmr_mj.ops`, with the same bits either way); which one is chosen once,
+when the loop is built. Members of one controller factory next to each other share one
+batched controller. A member that stops, stops alone: its trace ends at that sample, and the
+plant leaves it where it was.
 """
 
 from __future__ import annotations
@@ -47,6 +48,28 @@ def controller_params(scenario: Scenario, name: str) -> Any:
     """Controller ``name``'s parameters in ``scenario`` (its defaults if it has no table)."""
     params = scenario.controller.params.get(name)
     return params if params is not None else registry.get(name).params_cls()
+
+
+def references(scenarios: Sequence[Scenario], lengths: Sequence[int], dt: float) -> Any:
+    """Each member's reference on its time grid: period ``k`` -> its sample for every member.
+
+    Computed before the first period: a lone member's as :class:`RefSample` floats, a batch's
+    in one (7, periods, B) block a member at a time, sampled as :class:`BatchRef`.
+    """
+    N = max(lengths)
+    t_grid = np.arange(N) * dt
+    if len(scenarios) == 1:
+        table = make_reference(scenarios[0].reference).table(t_grid)  # 7 arrays of N
+        return list(map(RefSample, t_grid.tolist(), *(c.tolist() for c in table))).__getitem__
+    R = np.full((7, N, len(scenarios)), np.nan)
+    for i, (s, n) in enumerate(zip(scenarios, lengths, strict=True)):
+        R[:, :n, i] = np.array(make_reference(s.reference).table(t_grid[:n]))
+    return lambda k: BatchRef(k * dt, *R[:, k])
+
+
+def _same(meas: Any) -> Any:
+    """Ideal sensors of a lone member: the plant's measurement as it is."""
+    return meas
 
 
 class Controllers:
@@ -173,7 +196,8 @@ class ClosedLoop:
     Attributes:
         k: control periods done.
         periods: the longest member's periods.
-        plant: the scalar plant of a batch of one, else the batched plant.
+        plant: the members' plant (:class:`wmr_mj.types.Plant`; a lone member's on floats).
+        one: whether the loop runs one member on floats.
         stops: which members still run and why the others stopped.
         build_s: wall seconds spent building the plant.
         writer: the members' traces, or None (``record=False``).
@@ -193,33 +217,28 @@ class ClosedLoop:
         self.dt = dt = first.plant.control_dt
         extra = 1 if final else 0
         lengths = [periods(s) + extra for s in self.scenarios]
-        self.periods = N = max(lengths)
+        self.periods = max(lengths)
         start = time.perf_counter()
-        batch, single = build_group(self.scenarios)
+        self.plant: Any = build_group(self.scenarios)
         self.build_s = time.perf_counter() - start
-        self.one = single is not None
-        t_grid = np.arange(N) * dt
-        if single is not None:
-            table = make_reference(first.reference).table(t_grid)  # 7 arrays of n
-            columns = (c.tolist() for c in table)
-            self._refs = list(map(RefSample, t_grid.tolist(), *columns))
-            self.plant: Any = single
-        else:
-            # every member's reference in one (7, N, B) block, a member at a time
-            self._R = np.full((7, N, B), np.nan)
-            for i, (s, n) in enumerate(zip(self.scenarios, lengths, strict=True)):
-                self._R[:, :n, i] = np.array(make_reference(s.reference).table(t_grid[:n]))
-            self.plant = batch
+        self.one = B == 1
         self.sensors = Sensors([s.sensors for s in self.scenarios], dt, [s.seed for s in scenarios])
-        self._ideal = self.sensors.ideal
+        self._reference = references(self.scenarios, lengths, dt)
+        self._sense: Callable[[Any], Any] = self.sensors.read
+        if self.one:  # floats from the plant to the controllers, the sensors' work aside
+            read = self.sensors.read
+            ideal = self.sensors.ideal
+            self._sense = _same if ideal else lambda meas: as_scalar(read(as_batch(meas)))
         self.controllers = None if names is None else Controllers(self.scenarios, names, dt)
         # A plant that computes its truth a block at a time records its truth's inputs
         # each period; the trace's truth channels are filled from them a block at a time.
-        block = getattr(self.plant, "truth_block", None) if record else None
-        self._inputs = None if block is None else self.plant.truth_inputs
+        plant: Any = self.plant
+        block = getattr(plant, "truth_block", None) if record else None
+        self._inputs = None if block is None else plant.truth_inputs
         inputs = 0 if self._inputs is None else len(self._inputs())
         declared = () if self.controllers is None else self.controllers.extra
-        self._nans = (math.nan,) * (len(INTERNAL_CHANNELS) + len(declared))
+        nans = (math.nan,) * (len(INTERNAL_CHANNELS) + len(declared))
+        self._nans = nans if self.one else np.full((len(nans), B), np.nan)
         self.writer = TraceWriter(lengths, block, inputs, declared) if record else None
         self.stops = Stops([s.divergence_error for s in self.scenarios], lengths)
         self.k = 0
@@ -230,13 +249,7 @@ class ClosedLoop:
 
     def read(self) -> tuple[Any, Any]:
         """``(measurement, reference)`` of period :attr:`k`: what a controller reads now."""
-        k = self.k
-        meas = self._measure()
-        if self.one:
-            if not self._ideal:
-                meas = as_scalar(self.sensors.read(as_batch(meas)))
-            return meas, self._refs[k]
-        return self.sensors.read(meas), BatchRef(k * self.dt, *self._R[:, k])
+        return self._sense(self._measure()), self._reference(self.k)
 
     def state(self, ref: Any) -> tuple[Any, tuple[Any, Any, Any]]:
         """Period :attr:`k`'s truth and true tracking error (13) against ``ref``: what it records.
@@ -290,7 +303,7 @@ class ClosedLoop:
         extra: Any = ()
         if self._inputs is not None:  # the truth's inputs now, the truth a block at a time
             extra = self._inputs()
-            tr = ()  # a sample without its truth: the trace computes it from ``extra``
+            tr: Any = ()  # a sample without its truth: the trace computes it from ``extra``
             if self._seen == k:
                 e_x, e_y, e_th = self._state[1]
             else:  # the pose is the first three inputs
@@ -301,31 +314,21 @@ class ClosedLoop:
         else:
             tr = self._truth()
             e_x, e_y, e_th = tracking_error(tr.x, tr.y, tr.theta, ref.x_r, ref.y_r, ref.theta_r)
-        one = self.one
         write = self._write
         if write is not None:
             if internals is None:
-                nans = self._nans
-                internals = nans if one else np.full((len(nans), self.stops.size), np.nan)
+                internals = self._nans
             write(sample(t, tr, ref, (e_x, e_y, e_th), (tau_L, tau_R), meas, internals), extra)
         self.k = k + 1
         stops = self.stops
         if not stops.control(k, t, tau_L, tau_R, ops.sqrt(e_x * e_x + e_y * e_y)):
             return False
-        plant = self.plant
-        if one:  # the scalar plant: no member to leave out (a stopped one ended the run)
-            plant.apply(tau_L, tau_R)
-            plant.advance(dt)
-            issue = plant.problem()
-            if issue is not None:
-                stops.plant(k, t + dt, {0: issue})
-        else:
-            active = stops.active
-            plant.apply(np.where(active, tau_L, 0.0), np.where(active, tau_R, 0.0))
-            plant.advance(dt, active)
-            problems = plant.problems()
-            if problems:
-                stops.plant(k, t + dt, problems)
+        plant, active = self.plant, stops.active
+        plant.apply(ops.where(active, tau_L, 0.0), ops.where(active, tau_R, 0.0))
+        plant.advance(dt, active)
+        problems = plant.problems()
+        if problems:
+            stops.plant(k, t + dt, problems)
         return stops.period_done(k)
 
     def period(self) -> bool:
@@ -410,5 +413,4 @@ class ClosedLoop:
 
     def physics_steps(self) -> list[int]:
         """Physics steps each member took."""
-        steps = self.plant.physics_steps
-        return [int(steps)] if self.one else [int(v) for v in steps.tolist()]
+        return [int(v) for v in np.atleast_1d(self.plant.physics_steps).tolist()]

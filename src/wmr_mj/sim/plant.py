@@ -1,8 +1,8 @@
 """The plants of a batch: which scenarios may share one, and building it.
 
 :func:`wmr_mj.plants.structure_key` groups the scenarios; a group of several runs on the
-batched plant of :func:`wmr_mj.plants.build_batch`, a lone member on its scalar plant (the
-same code as a batch of one, on floats at its interface).
+batched plant of :func:`wmr_mj.plants.build_batch`, a lone member on its scalar plant: a
+:class:`~wmr_mj.types.Plant` of one on floats (the same code as a batch of one).
 """
 
 from __future__ import annotations
@@ -11,7 +11,7 @@ from collections.abc import Sequence
 
 from ..plants import build_batch, plant_kind, structure_key
 from ..scenario import Scenario
-from ..types import BatchPlant, Plant
+from ..types import Plant
 
 __all__ = ["build_group", "build_plant", "structure_key"]
 
@@ -21,13 +21,8 @@ def build_plant(scenario: Scenario) -> Plant:
     return plant_kind(scenario.plant.kind).build(scenario)
 
 
-def build_group(scenarios: Sequence[Scenario]) -> tuple[BatchPlant | None, Plant | None]:
-    """The plant of scenarios of one structure key.
-
-    Returns:
-        ``(batch, None)`` for several members, ``(None, single)`` for one: the member's scalar
-        plant (the loop then runs on floats).
-    """
+def build_group(scenarios: Sequence[Scenario]) -> Plant:
+    """The plant of scenarios of one structure key: a lone member's on floats."""
     if len(scenarios) == 1:
-        return None, build_plant(scenarios[0])
-    return build_batch(scenarios), None
+        return build_plant(scenarios[0])
+    return build_batch(scenarios)

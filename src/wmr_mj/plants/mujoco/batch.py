@@ -1,4 +1,4 @@
-"""B MuJoCo robots of one model structure, stepped together: :class:`wmr_mj.types.BatchPlant`.
+"""B MuJoCo robots of one model structure, stepped together: :class:`wmr_mj.types.Plant`.
 
 The robots are :class:`~.robots.MujocoRobots` on arrays; this module gives them the batch's
 interface ((B,) arrays in and out, members left out of a period by ``active``).

@@ -1,8 +1,8 @@
-"""One MuJoCo robot on the scalar Plant protocol: the robots' code on Python floats.
+"""One MuJoCo robot, a :class:`wmr_mj.types.Plant` of one member on Python floats.
 
 A run alone cannot afford numpy on size-1 arrays (a microsecond an operation, some 300 of
 them a control period, and some 100 a physics step under a tyre model), so its robot is a
-:class:`~.robots.MujocoRobots` of one on floats (:class:`~.lanes.FloatLanes`): built,
+:class:`~.robots.MujocoRobots` of one on floats (:class:`~.float_lanes.FloatLanes`): built,
 settled and stepped by the code that steps a batch, with the bits it gives inside any batch
 (``tests/test_physics_batch.py``). Conventions (settling, unwrapped heading, friction below
 the hubs, period means of loads and forces) are in ``docs/physics.md``.
@@ -20,7 +20,7 @@ from .worlds import Member
 
 
 class MujocoPlant(MujocoRobots):
-    """The robot in MuJoCo on a friction field; implements :class:`wmr_mj.types.Plant`.
+    """The robot in MuJoCo on a friction field: a :class:`wmr_mj.types.Plant` of one, on floats.
 
     After editing :attr:`data` directly, call :meth:`refresh` before :meth:`measure`,
     :meth:`truth` or :meth:`problem` (:meth:`advance` reads it anew).
@@ -81,13 +81,24 @@ class MujocoPlant(MujocoRobots):
 
     apply = MujocoRobots.command
 
-    def advance(self, dt: float) -> None:
-        """Integrate ``dt`` seconds, a positive whole number of physics steps (else ParamError)."""
-        self.step_period(self.substeps(dt), self._ids)
+    def advance(self, dt: float, active: bool = True) -> None:
+        """Integrate ``dt`` seconds, a positive whole number of physics steps (else ParamError).
+
+        Nothing moves unless ``active`` (the robot left out of the period, as in a batch).
+        """
+        n = self.substeps(dt)
+        if active:
+            self.step_period(n, self._ids)
 
     def problem(self) -> str | None:
         """Why the run should stop (bad command, non-finite state, MuJoCo warning), or None."""
         return self.stop_reason(0, self.lanes.finite()[0], self.steps)
+
+    def problems(self) -> dict[int, str]:
+        """``{0: why}`` if the run should stop (see :meth:`problem`), else empty."""
+        # the robot's one reason at once: the batch's list of suspects costs a lone period more
+        why = self.stop_reason(0, self.lanes.finite()[0], self.steps)
+        return {} if why is None else {0: why}
 
     @property
     def patch_deformation(self) -> tuple[list[float], list[float]]:
