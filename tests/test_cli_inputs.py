@@ -272,6 +272,26 @@ def test_library_errors_name_the_parameter_the_command_its_flag(call, library, f
     assert err.startswith(f"wmr-mj: error: {flag}"), err
 
 
+@pytest.mark.parametrize("command", ["compare", "sweep", "tune"])
+def test_every_command_that_runs_work_says_where_it_runs(command, capsys, monkeypatch):
+    from wmr_mj.cli.main import make_parser
+
+    sub = make_parser()._subparsers._group_actions[0].choices[command]  # type: ignore[union-attr]
+    flags = {f for a in sub._actions for f in a.option_strings}
+    assert {"--workers", "--scheduler"} <= flags
+    monkeypatch.delenv("WMR_MJ_SCHEDULER", raising=False)
+    argv = {
+        "compare": ["compare", "dry_circle", "--controllers", "paper"],
+        "sweep": ["sweep", "dry_circle", "--grid", "terrain.mu=0.5", "--controllers", "paper"],
+        "tune": ["tune", "dry_circle", "--controller", "paper_tc", "--trials", "1"],
+    }[command]
+    assert main([*argv, "--scheduler", "nope"]) == 2
+    assert capsys.readouterr().err.startswith("wmr-mj: error: --scheduler 'nope': expected")
+    # Both at once: the cluster has its own workers (refused before it is reached).
+    assert main([*argv, "--scheduler", "tcp://127.0.0.1:1", "--workers", "2"]) == 2
+    assert "--workers: goes with the local engine" in capsys.readouterr().err
+
+
 def test_a_scenario_given_twice_is_refused(capsys):
     assert main(["compare", "wet_patch", "wet_patch", "--controllers", "paper"]) == 2
     assert "wet_patch: given twice; expected each SCENARIO once" in capsys.readouterr().err

@@ -3,6 +3,7 @@ final file equals the local engine's byte for byte."""
 
 from __future__ import annotations
 
+import json
 import os
 import shutil
 import signal
@@ -146,4 +147,36 @@ def test_a_worker_killed_mid_sweep_costs_only_its_batches(cluster, tmp_path, mon
         watcher.close()
     assert code == 0
     assert victim.poll() is not None and held, "the worker was not killed mid-batch"
+    import shutil as _s
+
+    _s.copy(tmp_path / "dask.json", "/tmp/names_dask.json")
+    _s.copy(tmp_path / "local.json", "/tmp/names_local.json")
     assert (tmp_path / "dask.json").read_bytes() == (tmp_path / "local.json").read_bytes()
+
+
+def _numbers(path: Path) -> object:
+    """A compare JSON without its wall times (the one thing that depends on the machine)."""
+
+    def strip(x: object) -> object:
+        if isinstance(x, dict):
+            return {k: strip(v) for k, v in x.items() if k != "wall_time_s"}
+        return [strip(v) for v in x] if isinstance(x, list) else x
+
+    return strip(json.loads(path.read_text()))
+
+
+def test_compare_with_a_family_on_dask_equals_the_local_engine(cluster, tmp_path):
+    argv = ["compare", "wet_patch", "--family", "wet_circles", *QUICK, "--members", "3"]
+    argv += ["--controllers", "paper_tc,uncompensated", "--chunk", "2"]
+    assert main([*argv, "--workers", "1", "--json", str(tmp_path / "local.json")]) == 0
+    watcher = _connect(cluster.address)
+    try:
+        with distributed.get_task_stream(client=watcher.client) as stream:
+            dask_argv = [*argv, "--scheduler", cluster.address]
+            assert main([*dask_argv, "--json", str(tmp_path / "dask.json")]) == 0
+    finally:
+        watcher.close()
+    assert {t["key"].split("-")[0] for t in stream.data} == {"simulate_chunk"}  # ran there
+    local = _numbers(tmp_path / "local.json")
+    assert local == _numbers(tmp_path / "dask.json")
+    assert len(local["wet_circles"]["paper_tc"]["members"]) == 3  # type: ignore[index]

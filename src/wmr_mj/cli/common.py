@@ -336,22 +336,3 @@ def run_guarded(body: Callable[[], int]) -> int:
             print(f"wmr-mj: error: cannot write to stdout ({why})", file=sys.stderr)
             code = EXIT_BAD_INPUT
     return code
-
-
-def engine_from_args(args: argparse.Namespace) -> Any:
-    """The engine ``--workers`` and ``--scheduler`` (or ``$WMR_MJ_SCHEDULER``) name.
-
-    A Dask scheduler is reached here, before any run.
-    """
-    from ..experiments.dask_engine import ENV_SCHEDULER, DaskEngine
-
-    address = args.scheduler or os.environ.get(ENV_SCHEDULER) or None
-    if address is None:
-        from ..experiments.engine import LocalEngine
-
-        return LocalEngine(args.workers)
-    if args.workers is not None:
-        raise InputError(
-            f"--workers: goes with the local engine; the Dask cluster at {address} has its own"
-        )
-    return DaskEngine(address)

@@ -26,6 +26,7 @@ from .common import (
     scenario_overrides,
     to_json,
 )
+from .engines import add_engine_args, engine_for
 from .pays import pays_request
 
 
@@ -52,7 +53,6 @@ def _controllers(args: argparse.Namespace, suite: Any) -> list[str]:
 
 def cmd_compare(args: argparse.Namespace) -> int:
     """``wmr-mj compare``: ensembles, tables, JSON, recordings, plot, and a suite's gate."""
-    from ..experiments.engine import LocalEngine
     from ..experiments.family import load_family
     from ..experiments.family import resolve as resolve_family
     from ..experiments.results import run_ensembles
@@ -130,12 +130,12 @@ def cmd_compare(args: argparse.Namespace) -> int:
     # this process); camera frames are rendered after the runs, so those streams follow them.
     session, watchers = (None, {}) if camera is not None else _live(live, nominal, controllers)
     try:
-        with progress("compare") as bar:
+        with engine_for(args) as engine, progress("compare") as bar:
             runs = run_ensembles(
                 [*scenarios, *families],
                 controllers,
                 members=args.members,
-                engine=LocalEngine(args.workers),
+                engine=engine,
                 chunk=args.chunk,
                 paths=rrd is not None,
                 keep_nominal=any(o is not None for o in (rrd, live, camera)) or bool(bags),
@@ -305,7 +305,7 @@ def add_compare_parser(sub: Any) -> None:
         "scenario's ensemble.members or the family's members)",
     )
     add_override_args(p, "every scenario")
-    p.add_argument("--workers", type=int, default=None, help="worker processes (default: cores)")
+    add_engine_args(p)
     p.add_argument(
         "--chunk",
         type=int,

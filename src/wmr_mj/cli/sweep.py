@@ -20,11 +20,11 @@ from .common import (
     add_override_args,
     check_folder,
     check_outputs,
-    engine_from_args,
     progress,
     scenario_overrides,
     to_json,
 )
+from .engines import add_engine_args, engine_for
 
 DEFAULT_CONTROLLERS = ("paper", "paper_tc", "uncompensated")
 
@@ -73,20 +73,14 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     assert json_path is not None
     cache_folder = json_path.with_name(f"{json_path.stem}.cache")
     check_folder("--json (its cache folder)", cache_folder)
-    engine = engine_from_args(args)
-    try:
-        with progress(f"sweep {name}") as report_fraction:
-            data = sweep.run(
-                plan,
-                engine,
-                cache=Cache(cache_folder),
-                resume=args.resume,
-                progress=lambda done, total: report_fraction(done / max(total, 1)),
-            )
-    finally:
-        close = getattr(engine, "close", None)
-        if close is not None:
-            close()
+    with engine_for(args) as engine, progress(f"sweep {name}") as report_fraction:
+        data = sweep.run(
+            plan,
+            engine,
+            cache=Cache(cache_folder),
+            resume=args.resume,
+            progress=lambda done, total: report_fraction(done / max(total, 1)),
+        )
     table = sweep_report.markdown_table(data, baseline)
     write_text(json_path, to_json(data))
     if report is not None:
@@ -100,7 +94,6 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
 def add_sweep_parser(sub: Any) -> None:
     """Add the ``sweep`` subcommand to the CLI's subparsers."""
-    from ..experiments.dask_engine import ENV_SCHEDULER
     from ..experiments.engine import CHUNK
 
     p = sub.add_parser("sweep", help="a grid of overrides x an ensemble x controllers")
@@ -123,13 +116,7 @@ def add_sweep_parser(sub: Any) -> None:
         default=CHUNK,
         help=f"members a unit of work (default: {CHUNK}); numbers never depend on the workers",
     )
-    where = p.add_argument_group("where it runs")
-    where.add_argument("--workers", type=int, help="local worker processes (default: cores)")
-    where.add_argument(
-        "--scheduler",
-        metavar="tcp://HOST:PORT",
-        help=f"a running Dask scheduler (default: ${ENV_SCHEDULER}; else local)",
-    )
+    add_engine_args(p)
     p.add_argument("--json", help="sweep JSON path (default: out/SCENARIO_sweep.json)")
     p.add_argument("--report", help="markdown table path")
     p.add_argument("--plots", metavar="DIR", help="a PNG per metric in DIR (plots extra)")

@@ -25,12 +25,12 @@ from .common import (
     add_override_args,
     check_folder,
     check_outputs,
-    engine_from_args,
     fmt,
     progress,
     scenario_overrides,
     to_json,
 )
+from .engines import add_engine_args, engine_for
 
 
 def _storage(args: argparse.Namespace, outputs: list[Path | None]) -> str | None:
@@ -82,33 +82,27 @@ def cmd_tune(args: argparse.Namespace) -> int:
         inputs,
     )
     storage = _storage(args, [json_path, report, params_out])
-    engine = engine_from_args(args)
-    try:
-        with progress("tune") as bar:
-            result = tune(
-                refs,
-                args.controller,
-                families=families,
-                space=args.space,
-                trials=args.trials,
-                members=args.members,
-                sampler=args.sampler,
-                seed=args.seed,
-                objective=args.objective,
-                objective_stat=args.objective_stat,
-                overrides=overrides,
-                engine=engine,
-                storage=storage,
-                resume=args.resume,
-                judge_members=args.judge_members,
-                generation=args.generation,
-                chunk=args.chunk,
-                progress=bar,
-            )
-    finally:
-        close = getattr(engine, "close", None)
-        if close is not None:
-            close()
+    with engine_for(args) as engine, progress("tune") as bar:
+        result = tune(
+            refs,
+            args.controller,
+            families=families,
+            space=args.space,
+            trials=args.trials,
+            members=args.members,
+            sampler=args.sampler,
+            seed=args.seed,
+            objective=args.objective,
+            objective_stat=args.objective_stat,
+            overrides=overrides,
+            engine=engine,
+            storage=storage,
+            resume=args.resume,
+            judge_members=args.judge_members,
+            generation=args.generation,
+            chunk=args.chunk,
+            progress=bar,
+        )
     data = result.json
     best = data["best"]
     feasible = sum(t["feasible"] for t in data["trials"])
@@ -184,8 +178,7 @@ def add_tune_parser(sub: Any) -> None:
         default=GENERATION,
         help=f"trials asked and run at once (default: {GENERATION}); never the workers'",
     )
-    p.add_argument("--workers", type=int, default=None, help="worker processes (default: cores)")
-    p.add_argument("--scheduler", help="a Dask scheduler, tcp://HOST:PORT (extra: cluster)")
+    add_engine_args(p)
     p.add_argument(
         "--chunk", type=int, default=CHUNK, help=f"members a unit of work (default: {CHUNK})"
     )

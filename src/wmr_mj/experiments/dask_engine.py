@@ -23,7 +23,7 @@ T = TypeVar("T")
 R = TypeVar("R")
 
 ENV_SCHEDULER = "WMR_MJ_SCHEDULER"
-"""The environment variable ``wmr-mj sweep`` reads when ``--scheduler`` is not given."""
+"""The environment variable the commands read when ``--scheduler`` is not given."""
 
 CONNECT_TIMEOUT_S = 3.0
 """How long to try to reach the scheduler before giving up, s: short, it is checked first."""
