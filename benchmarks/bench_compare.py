@@ -5,7 +5,7 @@ Run: ``python benchmarks/bench_compare.py`` (about a minute of CPU; ``--json PAT
 
 The comparison: 5 controllers x 2 scenarios (``dry_circle``, ``wet_patch``) x 16 members, 6 s
 runs, on one worker (this process), as ``wmr-mj compare`` runs it
-(:func:`wmr_mj.experiments.results.run_ensembles`): building the plants, the closed loops and
+(:func:`wmr_mj.experiments.comparison.run_ensembles`): building the plants, the closed loops and
 the metrics, all in the CPU time. Bare MuJoCo: every member's own model from its settled
 state, replaying the torques of its scenario's and controller's nominal member (one a control
 period, held over its physics steps; the last held on where a member ran longer) through
@@ -27,8 +27,8 @@ import numpy as np
 from mujoco import rollout
 
 import wmr_mj
+from wmr_mj.experiments.comparison import run_ensembles
 from wmr_mj.experiments.engine import CHUNK, LocalEngine
-from wmr_mj.experiments.results import run_ensembles
 from wmr_mj.sim import build_plant
 
 CONTROLLERS = ("paper", "paper_tc", "uncompensated", "no_dob", "kanayama_pi")

@@ -4,7 +4,7 @@ Run: ``python benchmarks/bench_family.py [--family NAME] [--members N] [--durati
 (default ``wet_circles`` and ``tire_circles``, 32 draws, the families' own duration).
 
 The comparison: 5 controllers x N draws of a family on one worker (this process), as
-``wmr-mj compare --family`` runs it (:func:`wmr_mj.experiments.results.run_ensembles`:
+``wmr-mj compare --family`` runs it (:func:`wmr_mj.experiments.comparison.run_ensembles`:
 drawing, building the plants, the closed loops and the metrics, all in the CPU time). Bare
 MuJoCo: every draw's own model from its settled state, replaying the torques of its
 controller's draw 0 through ``mujoco.rollout`` for as many physics steps as the draw took.
@@ -24,9 +24,10 @@ from typing import Any
 import numpy as np
 
 from bench_compare import replay
+from wmr_mj.experiments.chunk import work_chunks
+from wmr_mj.experiments.comparison import run_ensembles
 from wmr_mj.experiments.engine import CHUNK, LocalEngine
 from wmr_mj.experiments.family import load_family
-from wmr_mj.experiments.results import run_ensembles, work_chunks
 
 CONTROLLERS = ("paper", "paper_tc", "uncompensated", "no_dob", "kanayama_pi")
 

@@ -11,8 +11,9 @@ from rerun.chunk import RrdReader
 import wmr_mj
 from wmr_mj.cli import main
 from wmr_mj.errors import InputError
+from wmr_mj.experiments.comparison import member_metrics, run_ensembles
 from wmr_mj.experiments.engine import LocalEngine, chunks
-from wmr_mj.experiments.results import compare_results, member_metrics, run_ensembles
+from wmr_mj.experiments.results import compare_results
 from wmr_mj.experiments.suites import Expectation, load_suite
 
 SHORT = ["--set", "duration=1.0", "--set", "eval_window=[0.0, 1.0]"]
@@ -93,6 +94,20 @@ def test_engines_and_chunks_give_identical_numbers():
         {k: v for k, v in m2.items() if k != "wall_time_s"},
         {k: v for k, v in serial["noisy_circle"]["paper"][2].items() if k != "wall_time_s"},
     )
+
+
+def test_the_public_compare_is_the_commands_json():
+    import wmr_mj.experiments.comparison as comparison
+
+    assert "compare" in wmr_mj.__all__ and wmr_mj.compare is comparison.compare
+    scenario = wmr_mj.load_scenario("dry_circle", SHORT_OVERRIDES)
+    results = wmr_mj.compare(
+        [scenario], ["paper", "uncompensated"], members=2, engine=LocalEngine(1)
+    )
+    entry = results["dry_circle"]["paper"]
+    assert len(entry["members"]) == 2 and set(entry["paired"]) == {"uncompensated"}
+    lone = wmr_mj.simulate(scenario, "paper").metrics  # member 0 is the scenario itself
+    assert entry["rms_position_error_m"] == lone["rms_position_error_m"]
 
 
 def test_chunks_are_fixed_by_size():

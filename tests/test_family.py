@@ -14,9 +14,9 @@ from hypothesis import strategies as st
 
 import wmr_mj
 from wmr_mj.errors import InputError
+from wmr_mj.experiments.comparison import member_metrics, run_ensembles
 from wmr_mj.experiments.distributions import parse
 from wmr_mj.experiments.family import ATTEMPTS, bundled_names, load_family
-from wmr_mj.experiments.results import member_metrics, run_ensembles
 from wmr_mj.experiments.training import TUNING_OFFSET, tuning_set
 
 

@@ -13,9 +13,10 @@ pytest.importorskip(
 )
 
 from test_sweep_cluster import Cluster, _connect  # noqa: E402
+from wmr_mj.experiments.comparison import member_metrics, run_ensembles  # noqa: E402
 from wmr_mj.experiments.engine import LocalEngine  # noqa: E402
 from wmr_mj.experiments.family import load_family  # noqa: E402
-from wmr_mj.experiments.results import compare_results, member_metrics, run_ensembles  # noqa: E402
+from wmr_mj.experiments.results import compare_results  # noqa: E402
 
 
 def _numbers(engine) -> str:

@@ -172,8 +172,8 @@ def test_compare_streams_the_nominal_members_while_they_run(
 ):
     """``compare --connect``: the nominal runs arrive block by block as they run, each
     controller under its prefix, while the other members' chunks go to the workers."""
+    from wmr_mj.experiments.comparison import run_ensembles
     from wmr_mj.experiments.engine import LocalEngine
-    from wmr_mj.experiments.results import run_ensembles
     from wmr_mj.viz.live import live_observers
 
     scenario = short("dry_circle", 0.4)

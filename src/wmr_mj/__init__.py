@@ -9,6 +9,7 @@ Public API::
     run.trace["x"], run.metrics["rms_position_error_m"]
     wmr_mj.write_recording("wet.rrd", [run])
     members = wmr_mj.ensemble(scenario, members=8)  # member 0 is the scenario itself
+    results = wmr_mj.compare([scenario], ["paper", "uncompensated"], members=8)  # compare JSON
     family = wmr_mj.load_family("wet_circles")  # family.draw(7).scenario: draw 7
     study = wmr_mj.tune(["wet_patch"], "paper_tc", trials=64, members=8)  # .json, .best_params
 
@@ -29,6 +30,7 @@ if TYPE_CHECKING:
 
     from .control.registry import controllers
     from .control.registry import register as register_controller
+    from .experiments.comparison import compare
     from .experiments.ensemble import ensemble
     from .experiments.family import Family, load_family
     from .experiments.tune import tune
@@ -45,6 +47,7 @@ _LAZY = {
     "Scenario": "scenario",
     "load_scenario": "scenario",
     "controllers": "control.registry",
+    "compare": "experiments.comparison",
     "ensemble": "experiments.ensemble",
     "Family": "experiments.family",
     "load_family": "experiments.family",
@@ -86,6 +89,7 @@ __all__ = [
     "Scenario",
     "WmrError",
     "WmrWarning",
+    "compare",
     "controllers",
     "ensemble",
     "load_family",

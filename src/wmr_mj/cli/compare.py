@@ -53,9 +53,9 @@ def _controllers(args: argparse.Namespace, suite: Any) -> list[str]:
 
 def cmd_compare(args: argparse.Namespace) -> int:
     """``wmr-mj compare``: ensembles, tables, JSON, recordings, plot, and a suite's gate."""
+    from ..experiments.comparison import run_ensembles
     from ..experiments.family import load_family
     from ..experiments.family import resolve as resolve_family
-    from ..experiments.results import run_ensembles
     from ..experiments.suites import load_suite, suites_file
     from ..scenario import load_scenario, resolve
 
@@ -178,8 +178,9 @@ def _outputs(
     """
     report, json_path, plot, rrd = paths
     from ..atomic import write_text
+    from ..experiments.comparison import member_metrics
     from ..experiments.report import ensemble_table, families_markdown, markdown_report
-    from ..experiments.results import compare_results, diverged_counts, member_metrics
+    from ..experiments.results import compare_results, diverged_counts
     from .watch import film, stream_runs
 
     results = compare_results(member_metrics(runs))

@@ -40,10 +40,11 @@ class Pays:
     def write(self, runs: Any) -> None:
         """The binned effects (JSON) and their plots, per family."""
         from ..atomic import write_text
+        from ..experiments.comparison import member_metrics
         from ..experiments.pays import effects
         from ..experiments.pays_plots import along_plot, map_plot, plot_paths
         from ..experiments.report import MAIN_METRIC
-        from ..experiments.results import compare_results, member_metrics
+        from ..experiments.results import compare_results
 
         results = compare_results(member_metrics(runs))
         for f in self.families:

@@ -23,7 +23,7 @@ from ..viz.entities import series_of
 from ..viz.layout import ScenarioGroup, extent
 from ..viz.record import log_runs, recording_name
 from ..viz.style import PATH_RADIUS, Z_LINES
-from .results import MemberRun
+from .chunk import MemberRun
 
 MEMBER_ALPHA = 70
 """Opacity (0-255) of a member's path: faint, so that dense ensembles read as a band."""
@@ -57,7 +57,7 @@ def write_ensemble_recording(
         path: the file.
         ensembles: controller -> its members' results, member 0 first with its full run
             (``keep_nominal``) and every member with its path (``paths``), as
-            :func:`~wmr_mj.experiments.results.run_ensembles` gives them.
+            :func:`~wmr_mj.experiments.comparison.run_ensembles` gives them.
         app_id: Rerun application id.
 
     Raises:

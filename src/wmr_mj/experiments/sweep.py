@@ -18,10 +18,11 @@ from typing import Any
 from ..errors import ArgumentError
 from ..scenario import Scenario
 from .cache import Cache, cache_key
+from .chunk import Chunk, simulate_chunk, work_chunks
 from .engine import CHUNK, Engine, check_memory, chunks
 from .ensemble import ensemble
 from .grid import Axis, points, validate
-from .results import Chunk, compare_results, simulate_chunk, work_chunks
+from .results import compare_results
 
 UNTIMED = ("wall_time_s",)
 """Metrics a sweep leaves empty (``null``): they measure the machine, not the controller."""

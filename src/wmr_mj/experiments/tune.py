@@ -50,9 +50,10 @@ import numpy as np
 from ..errors import InputError
 from ..scenario import Scenario
 from . import study as study_mod
+from .chunk import Chunk, simulate_chunk
 from .engine import CHUNK, Engine, LocalEngine, check_memory, chunks
 from .ensemble import MAX_MEMBERS
-from .results import SUMMARY_METRICS, Chunk, compare_results, simulate_chunk
+from .results import SUMMARY_METRICS, compare_results
 from .space import Dimension, check_space, loaded_point, parse_space
 from .training import TUNING_OFFSET, Target, judging_set, nominal, tuning_set
 from .tune_defaults import GENERATION, JUDGE_MEMBERS, SAMPLERS
