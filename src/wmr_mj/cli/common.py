@@ -56,7 +56,6 @@ __all__ = [
     "add_params_arg",
     "check_folder",
     "check_outputs",
-    "fmt",
     "params_overlay",
     "progress",
     "run_guarded",
@@ -87,17 +86,6 @@ def _json_value(value: Any) -> Any:
 def to_json(data: Any) -> str:
     """Strict JSON text (non-finite floats become ``null``), indented, with a final newline."""
     return json.dumps(_json_value(data), indent=2, allow_nan=False) + "\n"
-
-
-def fmt(value: Any) -> str:
-    """A metric for a summary table: yes/no, 4 significant digits, ``-`` for NaN."""
-    if isinstance(value, bool):
-        return "yes" if value else "no"
-    if isinstance(value, float):
-        if not math.isfinite(value):
-            return "-"
-        return f"{value:.4g}"
-    return str(value)
 
 
 def set_overrides(items: Sequence[str] | None) -> dict[str, Any]:

@@ -6,13 +6,13 @@ import argparse
 from typing import Any
 
 from ..errors import InputError
+from ..experiments.cells import VALUE_DIGITS, cell
 from .common import (
     EXIT_FAILED,
     EXIT_OK,
     add_override_args,
     check_folder,
     check_outputs,
-    fmt,
     progress,
     scenario_overrides,
     to_json,
@@ -133,7 +133,7 @@ def _finish(
     width = max(len(label) for _, label in SUMMARY)
     print(f"{scenario.name} / {name}")
     for key, label in SUMMARY:
-        print(f"  {label:<{width}}  {fmt(run.metrics[key])}")
+        print(f"  {label:<{width}}  {cell(run.metrics[key], VALUE_DIGITS)}")
     if run.diverged_reason:
         print(f"  diverged: {run.diverged_reason}")
     print(f"  metrics: {metrics_path}")

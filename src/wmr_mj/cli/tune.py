@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import InputError
+from ..experiments.cells import VALUE_DIGITS, cell
 from ..experiments.engine import CHUNK
 from .common import (
     EXIT_FAILED,
@@ -25,7 +26,6 @@ from .common import (
     add_override_args,
     check_folder,
     check_outputs,
-    fmt,
     progress,
     scenario_overrides,
     to_json,
@@ -108,9 +108,9 @@ def cmd_tune(args: argparse.Namespace) -> int:
     feasible = sum(t["feasible"] for t in data["trials"])
     print(f"{args.controller}: {len(data['trials'])} trials, {feasible} feasible")
     if best is not None:
-        print(f"best: trial {best['number']}, objective {fmt(best['objective'])}")
+        print(f"best: trial {best['number']}, objective {cell(best['objective'], VALUE_DIGITS)}")
         for key, value in best["params"].items():
-            print(f"  {key} = {fmt(value)}")
+            print(f"  {key} = {cell(value, VALUE_DIGITS)}")
     print(result.held_out_line)
     if json_path is not None:
         write_text(json_path, to_json(data))

@@ -13,12 +13,12 @@ import sys
 from typing import Any
 
 from ..errors import InputError
+from ..experiments.cells import VALUE_DIGITS, cell
 from .common import (
     EXIT_FAILED,
     EXIT_OK,
     add_override_args,
     check_outputs,
-    fmt,
     scenario_overrides,
     to_json,
 )
@@ -54,7 +54,7 @@ def cmd_view(args: argparse.Namespace) -> int:
     else:
         print(f"{scenario.name} / {name}: ran to t = {scenario.duration:g} s")
     for key in ("rms_position_error_m", "max_position_error_m", "diverged"):
-        print(f"  {key}  {fmt(run.metrics[key])}")
+        print(f"  {key}  {cell(run.metrics[key], VALUE_DIGITS)}")
     if run.diverged_reason:
         print(f"  diverged: {run.diverged_reason}")
     if rrd_path is not None:

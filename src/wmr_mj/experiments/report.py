@@ -1,14 +1,15 @@
 """Tables of a comparison: the nominal members' metrics and the ensembles' statistics.
 
-Metric labels and number formats are defined here once (:data:`LABELS`, :func:`cell`);
-tables, reports and plots take them from here.
+Metric labels are defined here once (:data:`LABELS`); tables, reports and plots take them
+from here, and every cell's text from :mod:`.cells`.
 """
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping, Sequence
 from typing import Any
+
+from .cells import cell, estimate
 
 LABELS: dict[str, str] = {
     "rms_position_error_m": "rms pos [m]",
@@ -37,22 +38,6 @@ NOMINAL_COLUMNS = (
 """Metrics of the nominal member's table."""
 MAIN_METRIC = "rms_position_error_m"
 """The metric the ensemble table and the plots rank by."""
-
-
-def cell(value: Any) -> str:
-    """One table cell: 3 significant figures, ``-`` for none, bold **yes** for a flag."""
-    if isinstance(value, bool):
-        return "**yes**" if value else "no"
-    if value is None or (isinstance(value, float) and not math.isfinite(value)):
-        return "-"
-    if isinstance(value, int):
-        return str(value)
-    return f"{value:.3g}"
-
-
-def interval(ci: Sequence[Any]) -> str:
-    """``[lo, hi]`` in the cell format."""
-    return f"[{cell(ci[0])}, {cell(ci[1])}]"
 
 
 def _row(cells: Sequence[str]) -> str:
@@ -110,18 +95,18 @@ def ensemble_table(
             s = entry["summary"][metric]
             d = entry["summary"]["diverged"]
             pair = entry["paired"].get(base, {}).get(metric) if base != controller else None
-            diff = f"{cell(pair['mean_diff'])} {interval(pair['ci95'])}" if pair else "-"
+            diff = estimate(pair["mean_diff"], pair["ci95"]) if pair else "-"
             lines.append(
                 _row(
                     [
                         scenario,
                         controller,
                         str(d["n"]),
-                        f"{cell(s['mean'])} {interval(s['ci95'])}",
+                        estimate(s["mean"], s["ci95"]),
                         cell(s["median"]),
                         cell(s["p90"]),
                         cell(entry["summary"]["max_position_error_m"]["mean"]),
-                        f"{d['count']}/{d['n']} {interval(d['ci95'])}",
+                        estimate(f"{d['count']}/{d['n']}", d["ci95"]),
                         diff,
                         cell(pair["win_rate"]) if pair else "-",
                     ]

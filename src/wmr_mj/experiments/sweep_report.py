@@ -13,6 +13,8 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+from .cells import cell, estimate
+
 PLOT_METRICS = (
     ("rms_position_error_m", "RMS position error (m)"),
     ("max_position_error_m", "max position error (m)"),
@@ -35,16 +37,6 @@ def _entry(per: Mapping[str, Any], metric: str) -> tuple[float, float, float]:
     else:
         value, lo, hi = per.get(metric), None, None
     return tuple(math.nan if v is None else float(v) for v in (value, lo, hi))  # type: ignore[return-value]
-
-
-def _num(x: float, digits: int = 3) -> str:
-    return "-" if not math.isfinite(x) else f"{x:.{digits}g}"
-
-
-def _cell(value: float, lo: float, hi: float) -> str:
-    if math.isfinite(lo) and math.isfinite(hi):
-        return f"{_num(value)} [{_num(lo)}, {_num(hi)}]"
-    return _num(value)
 
 
 def _controllers(data: Mapping[str, Any]) -> list[str]:
@@ -74,15 +66,16 @@ def markdown_table(data: Mapping[str, Any], baseline: str | None = None) -> str:
         for controller, per in per_controller.items():
             cells = [_value_text(point["overrides"][k]) for k in axes]
             cells.append(controller)
-            cells += [_cell(*_entry(per, m)) for m in TABLE_METRICS]
+            for m in TABLE_METRICS:
+                value, lo, hi = _entry(per, m)
+                cells.append(estimate(value, (lo, hi)))
             if baseline:
                 paired = per.get("paired", {}).get(baseline, {}).get("rms_position_error_m")
                 if controller == baseline or paired is None:
                     cells += ["", ""]
                 else:
-                    lo, hi = paired.get("ci95") or (math.nan, math.nan)
-                    diff = float(paired["mean_diff"])
-                    cells += [_cell(diff, float(lo), float(hi)), f"{paired['win_rate']:.2f}"]
+                    ci = paired.get("ci95") or (None, None)
+                    cells += [estimate(paired["mean_diff"], ci), cell(paired["win_rate"])]
             lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 

@@ -20,14 +20,7 @@ import numpy as np
 
 from ..config.keys import toml_key
 from . import statistics
-
-
-def _g(value: Any) -> str:
-    if value is None or (isinstance(value, float) and not math.isfinite(value)):
-        return "-"
-    if isinstance(value, float):
-        return f"{value:.4g}"
-    return str(value)
+from .cells import VALUE_DIGITS, cell
 
 
 def verdicts(held_out: Mapping[str, Mapping[str, Any]], objective: str) -> dict[str, Any]:
@@ -98,9 +91,12 @@ def markdown(data: Mapping[str, Any]) -> str:
     ]
     best = data["best"]
     if best is not None:
-        lines += [f"Best: trial {best['number']}, objective {_g(best['objective'])}", ""]
+        objective = cell(best["objective"], VALUE_DIGITS)
+        lines += [f"Best: trial {best['number']}, objective {objective}", ""]
         lines += ["| key | tuned | space |", "|---|---|---|"]
-        lines += [f"| `{k}` | {_g(best['params'].get(k))} | `{data['space'][k]}` |" for k in keys]
+        for k in keys:
+            tuned = cell(best["params"].get(k), VALUE_DIGITS)
+            lines.append(f"| `{k}` | {tuned} | `{data['space'][k]}` |")
         lines.append("")
     else:
         lines += ["No feasible trial.", ""]
@@ -108,8 +104,8 @@ def markdown(data: Mapping[str, Any]) -> str:
     head = ["trial", "objective", "feasible", *[k.rsplit(".", 1)[-1] for k in keys]]
     lines += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for t in data["trials"]:
-        cells = [str(t["number"]), _g(t["objective"]), "yes" if t["feasible"] else "no"]
-        cells += [_g(t["params"].get(k)) for k in keys]
+        cells = [str(t["number"]), cell(t["objective"], VALUE_DIGITS), cell(bool(t["feasible"]))]
+        cells += [cell(t["params"].get(k), VALUE_DIGITS) for k in keys]
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 
