@@ -17,7 +17,7 @@ import pytest
 
 from wmr_mj.atomic import atomic_path
 from wmr_mj.cli import main
-from wmr_mj.cli.common import EXIT_BUG, run_guarded
+from wmr_mj.cli.guard import EXIT_BUG, run_guarded
 
 
 def _sigint_as_at_a_terminal() -> None:
@@ -217,13 +217,13 @@ class _Terminal(io.StringIO):
 
 
 def test_progress_is_a_bar_on_a_terminal(monkeypatch):
-    from wmr_mj.cli import common
+    from wmr_mj.cli import progress as bar
 
-    monkeypatch.setattr(common, "TTY_DELAY", 0.0)
-    monkeypatch.setattr(common, "TTY_REFRESH", 0.0)
+    monkeypatch.setattr(bar, "TTY_DELAY", 0.0)
+    monkeypatch.setattr(bar, "TTY_REFRESH", 0.0)
     term = _Terminal()
     monkeypatch.setattr(sys, "stderr", term)
-    with common.progress("dry_circle/paper") as report:
+    with bar.progress("dry_circle/paper") as report:
         for k in range(11):
             report(k / 10)
     assert "dry_circle/paper: 100%|" in term.getvalue()
@@ -240,7 +240,7 @@ def test_a_short_run_logs_nothing_on_stderr_off_a_terminal(tmp_path, capsys):
 @pytest.mark.parametrize(("signal_exc", "code"), [("interrupt", 130), ("term", 143)])
 def test_a_signal_inside_a_c_extension_import_is_still_the_signal(signal_exc, code, capsys):
     # pybind11 turns an exception in a module's initialisation into ImportError, from it.
-    from wmr_mj.cli.common import Terminated
+    from wmr_mj.cli.guard import Terminated
 
     def body():
         try:

@@ -26,7 +26,7 @@ from hypothesis import strategies as st
 
 import wmr_mj
 from wmr_mj.cli import main
-from wmr_mj.cli.common import set_overrides
+from wmr_mj.cli.overrides import set_overrides
 from wmr_mj.config import scale
 from wmr_mj.errors import WmrError
 from wmr_mj.scenario import bundled_dir

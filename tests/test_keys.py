@@ -13,7 +13,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import wmr_mj
-from wmr_mj.cli.common import params_overlay, set_overrides
+from wmr_mj.cli.overrides import params_overlay, set_overrides
 from wmr_mj.config.keys import KeyPath, apply_overrides, flatten, merge, parse_set, toml_key
 from wmr_mj.errors import InputError, WmrWarning
 from wmr_mj.experiments import grid, tune_report

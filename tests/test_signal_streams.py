@@ -19,7 +19,7 @@ import os, signal, sys, time, uuid
 import rerun as rr
 import rerun_bindings
 from wmr_mj.atomic import atomic_path
-from wmr_mj.cli.common import run_guarded
+from wmr_mj.cli.guard import run_guarded
 
 sig, where, path = int(sys.argv[1]), sys.argv[2], sys.argv[3]
 

@@ -14,7 +14,7 @@ import pytest
 
 import wmr_mj
 from wmr_mj.cli import main
-from wmr_mj.cli.common import params_overlay
+from wmr_mj.cli.overrides import params_overlay
 from wmr_mj.errors import InputError
 from wmr_mj.experiments.grid import validate
 from wmr_mj.experiments.suites import load_suite

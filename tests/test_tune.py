@@ -14,7 +14,7 @@ import pytest
 
 from wmr_mj import load_scenario, simulate
 from wmr_mj.cli import main
-from wmr_mj.cli.common import params_overlay
+from wmr_mj.cli.overrides import params_overlay
 from wmr_mj.control import registry
 from wmr_mj.errors import InputError
 from wmr_mj.experiments.ensemble import MAX_MEMBERS, ensemble

@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 import wmr_mj
-from wmr_mj.cli.common import params_overlay
+from wmr_mj.cli.overrides import params_overlay
 
 TUNING = Path(__file__).resolve().parents[1] / "docs" / "tuning"
 VARIANTS = sorted((TUNING / "family").glob("*.toml"))

@@ -17,17 +17,13 @@ from typing import Any
 
 from ..errors import InputError
 from ..experiments.engine import CHUNK
-from .common import (
-    EXIT_FAILED,
-    EXIT_OK,
-    add_override_args,
-    check_outputs,
-    progress,
-    scenario_overrides,
-    to_json,
-)
 from .engines import add_engine_args, engine_for
+from .guard import EXIT_FAILED, EXIT_OK
+from .json_text import to_json
+from .outputs import check_outputs
+from .overrides import add_override_args, scenario_overrides
 from .pays import pays_request
+from .progress import progress
 
 
 def _controllers(args: argparse.Namespace, suite: Any) -> list[str]:
@@ -239,7 +235,7 @@ def _bag_files(folder: str | None, names: list[str], controllers: list[str]) -> 
     if folder is None:
         return {}
     from ..sim.bag import require_ros
-    from .common import check_folder
+    from .outputs import check_folder
 
     require_ros("--bag")
     out = check_folder("--bag", folder)

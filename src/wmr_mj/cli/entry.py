@@ -2,7 +2,7 @@
 
 Only the ``wmr-mj`` script imports this module, so setting signal handlers at import is
 safe here (a library import must not). Until the command's own handlers take over (in
-:func:`wmr_mj.cli.common.run_guarded`) nothing has been written, so a signal just ends the
+:func:`wmr_mj.cli.guard.run_guarded`) nothing has been written, so a signal just ends the
 process with 130 or 143 and one line, instead of a traceback from inside an import.
 """
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from .common import EXIT_OK
+from .guard import EXIT_OK
 
 
 def cmd_list(args: argparse.Namespace) -> int:

@@ -1,6 +1,6 @@
 """The ``wmr-mj`` command: ``run``, ``compare``, ``sweep``, ``tune``, ``paper``, ``list``, ``view``.
 
-Exit codes (see :mod:`wmr_mj.cli.common`): 0 success; 1 a run diverged or a gate failed; 2 bad
+Exit codes (see :mod:`wmr_mj.cli.guard`): 0 success; 1 a run diverged or a gate failed; 2 bad
 input; 3 an internal error (a bug); 130 interrupted; 143 terminated.
 """
 
@@ -16,8 +16,8 @@ if TYPE_CHECKING:
 
 def make_parser() -> argparse.ArgumentParser:
     """The argument parser of ``wmr-mj``."""
-    from .common import Parser
     from .compare import add_compare_parser
+    from .guard import Parser
     from .listing import add_list_parser
     from .paper import add_paper_parser
     from .run import add_run_parser
@@ -46,7 +46,7 @@ def make_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``wmr-mj``; returns the exit code."""
     from ..gl import default_gl
-    from .common import run_guarded
+    from .guard import run_guarded
 
     def body() -> int:
         default_gl()  # before mujoco is imported: frames render headless too

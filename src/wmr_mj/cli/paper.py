@@ -6,7 +6,8 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from .common import EXIT_OK, check_folder, check_outputs
+from .guard import EXIT_OK
+from .outputs import check_folder, check_outputs
 
 
 def cmd_paper(args: argparse.Namespace) -> int:

@@ -12,7 +12,8 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import InputError
-from .common import check_folder, to_json
+from .json_text import to_json
+from .outputs import check_folder
 
 
 class Pays:

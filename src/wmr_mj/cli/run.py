@@ -7,17 +7,11 @@ from typing import Any
 
 from ..errors import InputError
 from ..experiments.cells import VALUE_DIGITS, cell
-from .common import (
-    EXIT_FAILED,
-    EXIT_OK,
-    add_override_args,
-    check_folder,
-    check_outputs,
-    progress,
-    scenario_overrides,
-    to_json,
-)
-from .outputs import check_bag
+from .guard import EXIT_FAILED, EXIT_OK
+from .json_text import to_json
+from .outputs import check_bag, check_folder, check_outputs
+from .overrides import add_override_args, scenario_overrides
+from .progress import progress
 from .watch import Watching, add_watch_args, camera_request, live_options, watching
 
 SUMMARY = (

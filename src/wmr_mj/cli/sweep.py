@@ -15,16 +15,12 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import InputError
-from .common import (
-    EXIT_OK,
-    add_override_args,
-    check_folder,
-    check_outputs,
-    progress,
-    scenario_overrides,
-    to_json,
-)
 from .engines import add_engine_args, engine_for
+from .guard import EXIT_OK
+from .json_text import to_json
+from .outputs import check_folder, check_outputs
+from .overrides import add_override_args, scenario_overrides
+from .progress import progress
 
 DEFAULT_CONTROLLERS = ("paper", "paper_tc", "uncompensated")
 

@@ -20,17 +20,12 @@ from typing import Any
 from ..errors import InputError
 from ..experiments.cells import VALUE_DIGITS, cell
 from ..experiments.engine import CHUNK
-from .common import (
-    EXIT_FAILED,
-    EXIT_OK,
-    add_override_args,
-    check_folder,
-    check_outputs,
-    progress,
-    scenario_overrides,
-    to_json,
-)
 from .engines import add_engine_args, engine_for
+from .guard import EXIT_FAILED, EXIT_OK
+from .json_text import to_json
+from .outputs import check_folder, check_outputs
+from .overrides import add_override_args, scenario_overrides
+from .progress import progress
 
 
 def _storage(args: argparse.Namespace, outputs: list[Path | None]) -> str | None:

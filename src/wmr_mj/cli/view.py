@@ -14,14 +14,10 @@ from typing import Any
 
 from ..errors import InputError
 from ..experiments.cells import VALUE_DIGITS, cell
-from .common import (
-    EXIT_FAILED,
-    EXIT_OK,
-    add_override_args,
-    check_outputs,
-    scenario_overrides,
-    to_json,
-)
+from .guard import EXIT_FAILED, EXIT_OK
+from .json_text import to_json
+from .outputs import check_outputs
+from .overrides import add_override_args, scenario_overrides
 
 
 def cmd_view(args: argparse.Namespace) -> int:

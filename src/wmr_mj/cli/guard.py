@@ -1,4 +1,4 @@
-"""What every subcommand shares: exit codes, the error wrapper, ``--set``, JSON, progress.
+"""Exit codes and the wrapper that maps what a command raises onto them.
 
 Exit codes: 0 success; 1 a run diverged or a gate failed; 2 bad input (one line naming the
 file or argument, the key and what was expected) or an output that cannot be written;
@@ -13,8 +13,6 @@ import argparse
 import contextlib
 import errno
 import functools
-import json
-import math
 import os
 import signal
 import sys
@@ -22,11 +20,10 @@ import tempfile
 import threading
 import traceback
 import warnings
-from collections.abc import Callable, Iterator, Mapping, Sequence
+from collections.abc import Callable
 from typing import Any, NoReturn, TextIO
 
 from ..errors import ArgumentError, InputError, WmrError, WmrWarning
-from .outputs import check_folder, check_outputs
 from .signals import (
     EXIT_INTERRUPTED,
     EXIT_TERMINATED,
@@ -36,10 +33,6 @@ from .signals import (
 )
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_BUG = 0, 1, 2, 3
-TTY_DELAY, LOG_DELAY = 2.0, 60.0
-"""Seconds of work before a progress bar shows on a terminal, and elsewhere (a CI log)."""
-TTY_REFRESH = 0.5
-"""Seconds between a terminal bar's redraws (elsewhere: LOG_DELAY)."""
 TRACEBACK_ENV = "WMR_MJ_TRACEBACK"
 """Set to 1 to print an internal error's traceback on stderr instead of into a file."""
 
@@ -52,16 +45,7 @@ __all__ = [
     "EXIT_TERMINATED",
     "Parser",
     "Terminated",
-    "add_override_args",
-    "add_params_arg",
-    "check_folder",
-    "check_outputs",
-    "params_overlay",
-    "progress",
     "run_guarded",
-    "scenario_overrides",
-    "set_overrides",
-    "to_json",
 ]
 
 
@@ -71,122 +55,6 @@ class Parser(argparse.ArgumentParser):
     def error(self, message: str) -> NoReturn:
         """Raise the usage error as :class:`InputError`."""
         raise InputError(f"{self.prog}: {message} (see --help)")
-
-
-def _json_value(value: Any) -> Any:
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    if isinstance(value, Mapping):
-        return {k: _json_value(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [_json_value(v) for v in value]
-    return value
-
-
-def to_json(data: Any) -> str:
-    """Strict JSON text (non-finite floats become ``null``), indented, with a final newline."""
-    return json.dumps(_json_value(data), indent=2, allow_nan=False) + "\n"
-
-
-def set_overrides(items: Sequence[str] | None) -> dict[str, Any]:
-    """The ``--set KEY=VALUE`` items as a key-path mapping (later items win)."""
-    from ..config.keys import merge, parse_set
-
-    return merge(*(dict([parse_set(item)]) for item in items or ()))
-
-
-def add_override_args(parser: argparse.ArgumentParser, target: str) -> None:
-    """Add ``--set KEY=VALUE`` and ``--params FILE`` (both repeatable), applied to ``target``."""
-    parser.add_argument(
-        "--set",
-        action="append",
-        metavar="KEY=VALUE",
-        help=f"override a key of {target} (terrain.mu, terrain.patches[0].mu), value in TOML "
-        "syntax (repeatable)",
-    )
-    add_params_arg(parser)
-
-
-def add_params_arg(parser: argparse.ArgumentParser) -> None:
-    """Add ``--params FILE`` (repeatable): TOML overlays applied before ``--set``."""
-    parser.add_argument(
-        "--params",
-        action="append",
-        metavar="FILE",
-        help="TOML overlay of scenario keys (e.g. from tune --params-out), applied after the "
-        "scenario file and before --set (repeatable; later files win)",
-    )
-
-
-def params_overlay(path: str) -> dict[str, Any]:
-    """A ``--params`` file as key paths to values (tables flattened, arrays kept whole).
-
-    A quoted key such as ``"terrain.patches[0].mu"`` is a key path.
-
-    Raises:
-        InputError: the file cannot be read, is not TOML or holds a key that is no key path
-            (naming the file).
-    """
-    from ..config.keys import flatten
-    from ..config.tomlfile import read_toml
-
-    return flatten(read_toml(path, f"--params {path}"), f"--params {path}:")
-
-
-def scenario_overrides(args: argparse.Namespace, refs: Sequence[str]) -> dict[str, Any]:
-    """The overrides of ``--params`` files then ``--set`` items, in that order.
-
-    Each ``--params`` file is checked on top of every scenario in ``refs`` as a scenario file
-    is (unknown keys, types, ranges), so an error names the file.
-
-    Raises:
-        InputError: a file that cannot be read, is not TOML, or that a scenario refuses.
-    """
-    from ..config.keys import merge
-    from ..scenario import load_scenario
-
-    sources = [params_overlay(p) for p in getattr(args, "params", None) or ()]
-    for path, overlay in zip(getattr(args, "params", None) or (), sources, strict=True):
-        for ref in refs:
-            try:
-                load_scenario(ref, overlay)
-            except InputError as exc:
-                raise InputError(f"--params {path}: {exc}") from None
-    return merge(*sources, set_overrides(getattr(args, "set", None)))
-
-
-@contextlib.contextmanager
-def progress(label: str) -> Iterator[Callable[[float], None]]:
-    """A progress callback (fraction done, 0..1) drawing a tqdm bar on stderr.
-
-    On a terminal the bar appears after 2 s; elsewhere (CI logs, files) only work that
-    lasts over a minute shows it, refreshed once a minute, so short runs log nothing.
-    """
-    from tqdm import tqdm
-
-    tty = sys.stderr.isatty()
-    bar = tqdm(
-        total=1000,
-        desc=label,
-        file=sys.stderr,
-        delay=TTY_DELAY if tty else LOG_DELAY,
-        mininterval=TTY_REFRESH if tty else LOG_DELAY,
-        leave=not tty,
-        bar_format="{desc}: {percentage:3.0f}%|{bar}| {elapsed}<{remaining}",
-    )
-    done = 0
-
-    def report(fraction: float) -> None:
-        nonlocal done
-        target = min(1000, max(0, round(1000 * fraction)))
-        if target > done:
-            bar.update(target - done)
-            done = target
-
-    try:
-        yield report
-    finally:
-        bar.close()
 
 
 class _Stdout:
