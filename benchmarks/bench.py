@@ -43,8 +43,9 @@ import mujoco
 import numpy as np
 
 import wmr_mj
+from wmr_mj.plants import build_plant
 from wmr_mj.scenario import Scenario
-from wmr_mj.sim import CHANNELS, build_plant
+from wmr_mj.sim import CHANNELS
 
 CURVE = (1, 8, 32, 64, 256)
 

@@ -29,7 +29,7 @@ from mujoco import rollout
 import wmr_mj
 from wmr_mj.experiments.comparison import run_ensembles
 from wmr_mj.experiments.engine import CHUNK, LocalEngine
-from wmr_mj.sim import build_plant
+from wmr_mj.plants import build_plant
 
 CONTROLLERS = ("paper", "paper_tc", "uncompensated", "no_dob", "kanayama_pi")
 SCENARIOS = ("dry_circle", "wet_patch")

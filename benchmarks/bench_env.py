@@ -34,8 +34,7 @@ import numpy as np
 import wmr_mj
 import wmr_mj.envs
 from wmr_mj.experiments.ensemble import member
-from wmr_mj.plants import build_batch
-from wmr_mj.sim.plant import build_plant
+from wmr_mj.plants import build_batch, build_plant
 
 
 def bare_timer(scenario: wmr_mj.Scenario, taus: np.ndarray) -> tuple[Any, int]:

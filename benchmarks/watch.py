@@ -65,7 +65,7 @@ def bare_step_s(scenario) -> float:
     """Seconds of one bare ``mj_step`` on the scenario's model (best of 5 runs of 2000 steps)."""
     import mujoco
 
-    from wmr_mj.sim import build_plant
+    from wmr_mj.plants import build_plant
 
     plant: Any = build_plant(scenario)  # a MuJoCo plant: its model and data
     m, d = plant.model, mujoco.MjData(plant.model)

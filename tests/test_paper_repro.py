@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import wmr_mj
-from wmr_mj.paper_repro import reproduce
+from wmr_mj.experiments.paper_repro import reproduce
 
 
 @pytest.fixture(scope="module")

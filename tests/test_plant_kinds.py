@@ -6,10 +6,16 @@ import pytest
 
 import wmr_mj
 from wmr_mj.errors import InputError, WmrError
-from wmr_mj.plants import PLANTS, build_batch, plant_kind, register_plant, structure_key
+from wmr_mj.plants import (
+    PLANTS,
+    build_batch,
+    build_plant,
+    plant_kind,
+    register_plant,
+    structure_key,
+)
 from wmr_mj.plants.ideal import BatchIdealPlant, IdealPlant, IdealPlantParams
 from wmr_mj.plants.mujoco import BatchMujocoPlant, MujocoParams, MujocoPlant
-from wmr_mj.sim import build_plant
 
 
 def test_the_kinds_and_their_tables() -> None:

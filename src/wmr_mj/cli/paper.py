@@ -17,7 +17,7 @@ def cmd_paper(args: argparse.Namespace) -> int:
     check_outputs(
         [("--out", out / name) for name in ("paper_repro.json", "paper_repro_traces.npz")]
     )
-    from ..paper_repro import reproduce
+    from ..experiments.paper_repro import reproduce
 
     summary = reproduce(out)
     print(summary_table(summary, out), end="")

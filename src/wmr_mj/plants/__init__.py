@@ -1,9 +1,10 @@
 """Plants: the MuJoCo robot on a friction field, and the paper's ideal model.
 
 The kinds are registered by name in :mod:`.kinds` (:data:`PLANTS`).
-:func:`structure_key` tells which scenarios can share one batch; :func:`build_batch` builds the
-:class:`wmr_mj.types.BatchPlant` for them (each member from ``scenario.plant_robot``, at its own
-initial pose, on its own terrain, with its own plant parameters).
+:func:`build_plant` builds a scenario's scalar plant; :func:`structure_key` tells which
+scenarios can share one batch; :func:`build_batch` builds the :class:`wmr_mj.types.BatchPlant`
+for them (each member from ``scenario.plant_robot``, at its own initial pose, on its own
+terrain, with its own plant parameters).
 """
 
 from __future__ import annotations
@@ -16,7 +17,12 @@ from .kinds import PLANTS, PlantKind, plant_kind, register_plant
 
 if TYPE_CHECKING:
     from ..scenario import Scenario
-    from ..types import BatchPlant
+    from ..types import BatchPlant, Plant
+
+
+def build_plant(scenario: Scenario) -> Plant:
+    """The scalar plant a scenario names, at its initial pose."""
+    return plant_kind(scenario.plant.kind).build(scenario)
 
 
 def structure_key(scenario: Scenario) -> Hashable:
@@ -50,4 +56,12 @@ def build_batch(scenarios: Sequence[Scenario]) -> BatchPlant:
     return plant_kind(scenarios[0].plant.kind).build_batch(scenarios)
 
 
-__all__ = ["PLANTS", "PlantKind", "build_batch", "plant_kind", "register_plant", "structure_key"]
+__all__ = [
+    "PLANTS",
+    "PlantKind",
+    "build_batch",
+    "build_plant",
+    "plant_kind",
+    "register_plant",
+    "structure_key",
+]

@@ -3,7 +3,7 @@
 from ..types import INTERNAL_CHANNELS
 from .closed_loop import ClosedLoop
 from .loop import simulate, simulate_batch
-from .plant import build_plant, structure_key
+from .plant import structure_key
 from .trace import CHANNELS, Run
 
 __all__ = [
@@ -11,7 +11,6 @@ __all__ = [
     "INTERNAL_CHANNELS",
     "ClosedLoop",
     "Run",
-    "build_plant",
     "simulate",
     "simulate_batch",
     "structure_key",

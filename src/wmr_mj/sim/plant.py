@@ -1,24 +1,20 @@
-"""The plants of a batch: which scenarios may share one, and building it.
+"""The plant of a group of scenarios: batched for several, scalar for one.
 
 :func:`wmr_mj.plants.structure_key` groups the scenarios; a group of several runs on the
-batched plant of :func:`wmr_mj.plants.build_batch`, a lone member on its scalar plant (the
-same code as a batch of one, on floats at its interface).
+batched plant of :func:`wmr_mj.plants.build_batch`, a lone member on its scalar plant
+(:func:`wmr_mj.plants.build_plant`: the same code as a batch of one, on floats at its
+interface).
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
 
-from ..plants import build_batch, plant_kind, structure_key
+from ..plants import build_batch, build_plant, structure_key
 from ..scenario import Scenario
 from ..types import BatchPlant, Plant
 
-__all__ = ["build_group", "build_plant", "structure_key"]
-
-
-def build_plant(scenario: Scenario) -> Plant:
-    """The scalar plant a scenario names, at its initial pose."""
-    return plant_kind(scenario.plant.kind).build(scenario)
+__all__ = ["build_group", "structure_key"]
 
 
 def build_group(scenarios: Sequence[Scenario]) -> tuple[BatchPlant | None, Plant | None]:

@@ -33,8 +33,8 @@ from typing import Any
 
 import numpy as np
 
-from .atomic import atomic_path, write_text
-from .metrics import position_error
+from ..atomic import atomic_path, write_text
+from ..metrics import position_error
 
 SCENARIO = "paper_ideal"
 ERROR_TIMES = (1.0, 3.0, 10.0)  # s
@@ -140,8 +140,8 @@ def reproduce(out_dir: str | Path) -> dict[str, Any]:
         written; and whether figures were drawn.
 
     """
-    from .scenario import load_scenario
-    from .sim import simulate
+    from ..scenario import load_scenario
+    from ..sim import simulate
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
