@@ -145,7 +145,7 @@ def test_full_length_runs_with_patches_and_a_divergence_match_alone() -> None:
 
 @pytest.mark.slow
 @pytest.mark.parametrize("name", ["wet_patch_fiala", "wet_patch_mf"])
-def test_a_lone_tyre_run_across_a_patch_matches_it_in_a_batch(name: str) -> None:
+def test_a_lone_tire_run_across_a_patch_matches_it_in_a_batch(name: str) -> None:
     # 6 s: onto the wet patch (from 2.1 s), the wheels spinning and the patches sliding past
     # the law's peak (the hold), and off it again; alone the tyre laws run on floats.
     s = wmr_mj.load_scenario(name, {"duration": 6.0, "eval_window": [0.0, 6.0]})

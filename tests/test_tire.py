@@ -315,7 +315,7 @@ def test_every_law_on_floats_gives_an_array_elements_bits() -> None:
 # ------------------------------------------------------------------ laws as classes
 
 
-def test_each_tyre_name_is_its_law_and_takes_plant_keys() -> None:
+def test_each_tire_name_is_its_law_and_takes_plant_keys() -> None:
     assert {
         "coulomb": None,
         "fiala": tire.Fiala,

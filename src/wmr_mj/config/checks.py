@@ -187,7 +187,7 @@ def _compiles(c: Ctx) -> None:
         raise ParamError("", f"a robot MuJoCo can build (MuJoCo: {why})", c.value)
 
 
-def _tyre(c: Ctx) -> None:
+def _tire(c: Ctx) -> None:
     from ..plants.mujoco.contact import check_stiffness
     from ..plants.mujoco.model import spin_mass
 
@@ -236,7 +236,7 @@ CHECKS: tuple[Check | Rule, ...] = (
     Rule("plant.mujoco", _time_constants, _mujoco),
     Rule("plant_robot", _robot, _mujoco),
     Rule("plant_robot", _compiles, _mujoco, key="robot"),
-    Rule("plant.mujoco", _tyre, _mujoco),
+    Rule("plant.mujoco", _tire, _mujoco),
     # Sensors: the hold between samples is 1 / (rate control_dt) periods; a tiny rate
     # overflows it.
     Check("sensors.rate", lambda c: c.value == 0 or c.value >= MIN_SENSOR_RATE,

@@ -265,7 +265,7 @@ def fiala_hold(kappa: Array, alpha: Array, rho: Array) -> tuple[Array, Array]:
 # --------------------------------------------------------------------------- laws as classes
 
 
-class TyreLaw(ABC):
+class TireLaw(ABC):
     """A tyre law with its parameters: what the plant's contact patch asks of it.
 
     Parameters are floats (one wheel) or arrays broadcasting with the slips (a batch's (B, 1)
@@ -291,7 +291,7 @@ class TyreLaw(ABC):
     def hold(self, kappa: Array, alpha: Array, rho: Array) -> tuple[Any, Any]:
         """The slip along ``(kappa, alpha)`` where the law peaks (its utilisation is 1)."""
 
-    def member(self, i: int) -> TyreLaw:
+    def member(self, i: int) -> TireLaw:
         """Row ``i`` of a law on (B, 1) columns, on floats: the same numbers as that row."""
         one = copy.copy(self)
         for key, value in vars(self).items():
@@ -302,7 +302,7 @@ class TyreLaw(ABC):
         return one
 
 
-class Fiala(TyreLaw):
+class Fiala(TireLaw):
     """:func:`fiala` with its stiffnesses per unit load ``c_kappa`` and ``c_alpha``."""
 
     name = "fiala"
@@ -324,7 +324,7 @@ class Fiala(TyreLaw):
         return fiala_hold(kappa, alpha, rho)
 
 
-class MagicFormula(TyreLaw):
+class MagicFormula(TireLaw):
     """:func:`magic_formula` with its stiffnesses and shape and curvature factors."""
 
     name = "magic_formula"
@@ -356,7 +356,7 @@ class MagicFormula(TyreLaw):
         return mf_hold(kappa, alpha, rho)
 
 
-TIRE_MODELS: dict[str, type[TyreLaw] | None] = {
+TIRE_MODELS: dict[str, type[TireLaw] | None] = {
     "coulomb": None,
     Fiala.name: Fiala,
     MagicFormula.name: MagicFormula,
@@ -369,7 +369,7 @@ __all__ = [
     "TIRE_MODELS",
     "Fiala",
     "MagicFormula",
-    "TyreLaw",
+    "TireLaw",
     "fiala",
     "fiala_hold",
     "fiala_pure",

@@ -38,7 +38,7 @@ class ContactLaw:
         mass: each member's total mass, (B,) kg.
 
     Attributes:
-        law: the :class:`~wmr_mj.plants.tire.TyreLaw` on the members' parameters.
+        law: the :class:`~wmr_mj.plants.tire.TireLaw` on the members' parameters.
         force, utilisation, hold: its methods.
         sig_x, sig_y: relaxation lengths, m.
         damp_x, damp_y: the patch's damping without its ``sqrt(F_z)`` factor.
@@ -65,7 +65,7 @@ class ContactLaw:
         self.damp_x: Any = 2.0 * zeta * np.sqrt(c_k / self.sig_x * spin_mass[:, None])
         self.damp_y: Any = 2.0 * zeta * np.sqrt(c_a / self.sig_y * 0.5 * mass[:, None])
 
-    def _bind(self, law: tire.TyreLaw) -> None:
+    def _bind(self, law: tire.TireLaw) -> None:
         # Bound methods as attributes: the patch step calls them without a further frame.
         self.law = law
         self.force, self.utilisation, self.hold = law.force, law.utilisation, law.hold
