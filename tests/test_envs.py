@@ -11,7 +11,7 @@ from gymnasium.utils.env_checker import check_env  # noqa: E402
 
 import wmr_mj  # noqa: E402
 import wmr_mj.envs  # noqa: E402
-from wmr_mj.control.observation import NAMES, SIZE  # noqa: E402
+from wmr_mj.control.policy_input import NAMES, SIZE  # noqa: E402
 from wmr_mj.envs import ENV_ID, INFO_KEYS  # noqa: E402
 from wmr_mj.experiments.ensemble import member  # noqa: E402
 

@@ -13,8 +13,8 @@ gym = pytest.importorskip("gymnasium")
 
 import wmr_mj  # noqa: E402
 import wmr_mj.envs  # noqa: E402
-from wmr_mj.control.observation import SIZE  # noqa: E402
 from wmr_mj.control.policy import LinearPolicy, base_params_of  # noqa: E402
+from wmr_mj.control.policy_input import SIZE  # noqa: E402
 from wmr_mj.envs import ENV_ID  # noqa: E402
 from wmr_mj.experiments.ensemble import member  # noqa: E402
 

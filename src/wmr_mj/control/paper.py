@@ -47,11 +47,11 @@ from ..kinematics import body_to_wheel, torques_to_wrench, tracking_error, wheel
 from ..ops import Value, gather
 from ..types import RobotParams
 from .adaptive import AdaptiveLaw
-from .kinematic import kinematic_law, kinematic_law_rates
 from .observer import DisturbanceObserver
 from .paper_params import PaperParams
 from .slip import SlipEstimator
 from .torque import torque_law
+from .tracking_law import kinematic_law, kinematic_law_rates
 
 
 class SlipFeedback(Protocol):

@@ -1,6 +1,6 @@
 """``policy``: a saved policy driving the wheels from the measurement, as the env trained it.
 
-The policy reads the environment's observation (:mod:`wmr_mj.control.observation`: the
+The policy reads the environment's observation (:mod:`wmr_mj.control.policy_input`: the
 measurement in the robot frame, the reference's feed-forward, its own previous action) and
 returns the action: the wheel torques as fractions of the torque limit, in [-1, 1]. A
 policy trained with ``residual=NAME`` in the environment corrects controller ``NAME``'s
@@ -32,7 +32,7 @@ import numpy as np
 from ..errors import InputError
 from ..types import RobotParams
 from . import registry
-from .observation import NAMES, SIZE, observe
+from .policy_input import NAMES, SIZE, observe
 
 
 @dataclass(frozen=True)

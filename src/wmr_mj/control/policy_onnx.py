@@ -16,8 +16,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .observation import SIZE
 from .policy import LinearPolicy
+from .policy_input import SIZE
 
 _FLOAT = 1  # TensorProto.FLOAT
 _IR_VERSION = 8

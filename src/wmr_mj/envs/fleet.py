@@ -26,7 +26,7 @@ import numpy as np
 
 from .. import ops
 from ..control import registry
-from ..control.observation import SIZE, observe
+from ..control.policy_input import SIZE, observe
 from ..experiments.ensemble import member as ensemble_member
 from ..scenario import Scenario
 from ..sim.closed_loop import ClosedLoop, periods

@@ -1,6 +1,6 @@
 """``wmr_mj/Track-v0``: track a scenario's reference, one control period a step.
 
-The observation is :func:`wmr_mj.control.observation.observe` of the measurement (never
+The observation is :func:`wmr_mj.control.policy_input.observe` of the measurement (never
 truth), the action the two wheel torques as fractions of the torque limit (or, with
 ``residual``, a correction added to that controller's torques), the reward
 :class:`~wmr_mj.envs.fleet.RewardWeights`. An episode runs one member of the scenario's
@@ -18,7 +18,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from ..control.observation import SIZE, bounds
+from ..control.policy_input import SIZE, bounds
 from ..errors import ArgumentError, InputError
 from ..gl import no_display
 from ..reference import make_reference

@@ -22,7 +22,7 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from ..control.observation import SIZE
+from ..control.policy_input import SIZE
 from ..errors import InputError
 from ..scenario import Scenario
 from .fleet import INFO_KEYS, Fleet, RewardWeights

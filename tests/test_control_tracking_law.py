@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from wmr_mj.control.kinematic import (
+from wmr_mj.control.tracking_law import (
     kinematic_law,
     kinematic_law_rates,
     lyapunov_rate,
