@@ -14,10 +14,10 @@ from hypothesis import strategies as st
 
 import wmr_mj
 from wmr_mj.errors import InputError
+from wmr_mj.experiments.comparison import member_metrics, run_ensembles
 from wmr_mj.experiments.distributions import parse
 from wmr_mj.experiments.family import ATTEMPTS, load_family
 from wmr_mj.experiments.family_files import bundled_names
-from wmr_mj.experiments.results import member_metrics, run_ensembles
 from wmr_mj.experiments.training import TUNING_OFFSET, tuning_set
 
 
@@ -322,3 +322,18 @@ def test_compare_family_plots_and_map_and_a_suite_of_a_family(tmp_path, wmr_mj_e
     assert sum(c["n"] for row in pays["map"]["paper"]["cells"] for c in row) == 4
     for name in ("wet_eights_along.png", "wet_eights_map_paper.png"):
         assert (tmp_path / "p" / name).read_bytes()[:4] == b"\x89PNG"
+
+
+def test_plots_without_a_map_draw_the_bins_alone(tmp_path, wmr_mj_exe):
+    proc = subprocess.run(
+        [wmr_mj_exe, "compare", "--family", "wet_eights", "--members", "2",
+         "--controllers", "paper,uncompensated", "--set", "duration=0.3",
+         "--set", "eval_window=[0,0.3]", "--plots", "p"],
+        capture_output=True, text=True, cwd=tmp_path,
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    assert sorted(p.name for p in (tmp_path / "p").iterdir()) == [
+        "wet_eights_along.png",
+        "wet_eights_pays.json",
+    ]
+    assert "map" not in json.loads((tmp_path / "p" / "wet_eights_pays.json").read_text())

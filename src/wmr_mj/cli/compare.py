@@ -17,16 +17,13 @@ from typing import Any
 
 from ..errors import InputError
 from ..experiments.engine import CHUNK
-from .common import (
-    EXIT_FAILED,
-    EXIT_OK,
-    add_override_args,
-    check_outputs,
-    progress,
-    scenario_overrides,
-    to_json,
-)
+from .engines import add_engine_args, engine_for
+from .guard import EXIT_FAILED, EXIT_OK
+from .json_text import to_json
+from .outputs import check_outputs
+from .overrides import add_override_args, scenario_overrides
 from .pays import pays_request
+from .progress import progress
 
 
 def _controllers(args: argparse.Namespace, suite: Any) -> list[str]:
@@ -52,10 +49,9 @@ def _controllers(args: argparse.Namespace, suite: Any) -> list[str]:
 
 def cmd_compare(args: argparse.Namespace) -> int:
     """``wmr-mj compare``: ensembles, tables, JSON, recordings, plot, and a suite's gate."""
-    from ..experiments.engine import LocalEngine
+    from ..experiments.comparison import run_ensembles
     from ..experiments.family import load_family
     from ..experiments.family import resolve as resolve_family
-    from ..experiments.results import run_ensembles
     from ..experiments.suites import load_suite, suites_file
     from ..scenario import load_scenario, resolve
 
@@ -130,12 +126,12 @@ def cmd_compare(args: argparse.Namespace) -> int:
     # this process); camera frames are rendered after the runs, so those streams follow them.
     session, watchers = (None, {}) if camera is not None else _live(live, nominal, controllers)
     try:
-        with progress("compare") as bar:
+        with engine_for(args) as engine, progress("compare") as bar:
             runs = run_ensembles(
                 [*scenarios, *families],
                 controllers,
                 members=args.members,
-                engine=LocalEngine(args.workers),
+                engine=engine,
                 chunk=args.chunk,
                 paths=rrd is not None,
                 keep_nominal=any(o is not None for o in (rrd, live, camera)) or bool(bags),
@@ -178,8 +174,9 @@ def _outputs(
     """
     report, json_path, plot, rrd = paths
     from ..atomic import write_text
+    from ..experiments.comparison import member_metrics
     from ..experiments.report import ensemble_table, families_markdown, markdown_report
-    from ..experiments.results import compare_results, diverged_counts, member_metrics
+    from ..experiments.results import compare_results, diverged_counts
     from .watch import film, stream_runs
 
     results = compare_results(member_metrics(runs))
@@ -238,7 +235,7 @@ def _bag_files(folder: str | None, names: list[str], controllers: list[str]) -> 
     if folder is None:
         return {}
     from ..sim.bag import require_ros
-    from .common import check_folder
+    from .outputs import check_folder
 
     require_ros("--bag")
     out = check_folder("--bag", folder)
@@ -305,7 +302,7 @@ def add_compare_parser(sub: Any) -> None:
         "scenario's ensemble.members or the family's members)",
     )
     add_override_args(p, "every scenario")
-    p.add_argument("--workers", type=int, default=None, help="worker processes (default: cores)")
+    add_engine_args(p)
     p.add_argument(
         "--chunk",
         type=int,

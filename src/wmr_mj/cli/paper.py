@@ -6,7 +6,8 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from .common import EXIT_OK, check_folder, check_outputs
+from .guard import EXIT_OK
+from .outputs import check_folder, check_outputs
 
 
 def cmd_paper(args: argparse.Namespace) -> int:
@@ -16,7 +17,7 @@ def cmd_paper(args: argparse.Namespace) -> int:
     check_outputs(
         [("--out", out / name) for name in ("paper_repro.json", "paper_repro_traces.npz")]
     )
-    from ..paper_repro import reproduce
+    from ..experiments.paper_repro import reproduce
 
     summary = reproduce(out)
     print(summary_table(summary, out), end="")

@@ -12,7 +12,8 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import InputError
-from .common import check_folder, to_json
+from .json_text import to_json
+from .outputs import check_folder
 
 
 class Pays:
@@ -40,10 +41,11 @@ class Pays:
     def write(self, runs: Any) -> None:
         """The binned effects (JSON) and their plots, per family."""
         from ..atomic import write_text
+        from ..experiments.comparison import member_metrics
         from ..experiments.pays import effects
         from ..experiments.pays_plots import along_plot, map_plot, plot_paths
         from ..experiments.report import MAIN_METRIC
-        from ..experiments.results import compare_results, member_metrics
+        from ..experiments.results import compare_results
 
         results = compare_results(member_metrics(runs))
         for f in self.families:
@@ -51,7 +53,7 @@ class Pays:
             write_text(self.folder / f"{f.name}_pays.json", to_json(data))
             along, *maps = plot_paths(self.folder, f.name, self.others, "map" in data)
             along_plot(along, f.name, data)
-            for c, path in zip(self.others, maps, strict=True):
+            for c, path in zip(self.others if maps else (), maps, strict=True):
                 map_plot(path, f.name, c, data)
 
 

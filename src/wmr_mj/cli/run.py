@@ -6,18 +6,12 @@ import argparse
 from typing import Any
 
 from ..errors import InputError
-from .common import (
-    EXIT_FAILED,
-    EXIT_OK,
-    add_override_args,
-    check_folder,
-    check_outputs,
-    fmt,
-    progress,
-    scenario_overrides,
-    to_json,
-)
-from .outputs import check_bag
+from ..experiments.cells import VALUE_DIGITS, cell
+from .guard import EXIT_FAILED, EXIT_OK
+from .json_text import to_json
+from .outputs import check_bag, check_folder, check_outputs
+from .overrides import add_override_args, scenario_overrides
+from .progress import progress
 from .watch import Watching, add_watch_args, camera_request, live_options, watching
 
 SUMMARY = (
@@ -133,7 +127,7 @@ def _finish(
     width = max(len(label) for _, label in SUMMARY)
     print(f"{scenario.name} / {name}")
     for key, label in SUMMARY:
-        print(f"  {label:<{width}}  {fmt(run.metrics[key])}")
+        print(f"  {label:<{width}}  {cell(run.metrics[key], VALUE_DIGITS)}")
     if run.diverged_reason:
         print(f"  diverged: {run.diverged_reason}")
     print(f"  metrics: {metrics_path}")

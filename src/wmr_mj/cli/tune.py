@@ -18,19 +18,14 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import InputError
+from ..experiments.cells import VALUE_DIGITS, cell
 from ..experiments.engine import CHUNK
-from .common import (
-    EXIT_FAILED,
-    EXIT_OK,
-    add_override_args,
-    check_folder,
-    check_outputs,
-    engine_from_args,
-    fmt,
-    progress,
-    scenario_overrides,
-    to_json,
-)
+from .engines import add_engine_args, engine_for
+from .guard import EXIT_FAILED, EXIT_OK
+from .json_text import to_json
+from .outputs import check_folder, check_outputs
+from .overrides import add_override_args, scenario_overrides
+from .progress import progress
 
 
 def _storage(args: argparse.Namespace, outputs: list[Path | None]) -> str | None:
@@ -82,41 +77,35 @@ def cmd_tune(args: argparse.Namespace) -> int:
         inputs,
     )
     storage = _storage(args, [json_path, report, params_out])
-    engine = engine_from_args(args)
-    try:
-        with progress("tune") as bar:
-            result = tune(
-                refs,
-                args.controller,
-                families=families,
-                space=args.space,
-                trials=args.trials,
-                members=args.members,
-                sampler=args.sampler,
-                seed=args.seed,
-                objective=args.objective,
-                objective_stat=args.objective_stat,
-                overrides=overrides,
-                engine=engine,
-                storage=storage,
-                resume=args.resume,
-                judge_members=args.judge_members,
-                generation=args.generation,
-                chunk=args.chunk,
-                progress=bar,
-            )
-    finally:
-        close = getattr(engine, "close", None)
-        if close is not None:
-            close()
+    with engine_for(args) as engine, progress("tune") as bar:
+        result = tune(
+            refs,
+            args.controller,
+            families=families,
+            space=args.space,
+            trials=args.trials,
+            members=args.members,
+            sampler=args.sampler,
+            seed=args.seed,
+            objective=args.objective,
+            objective_stat=args.objective_stat,
+            overrides=overrides,
+            engine=engine,
+            storage=storage,
+            resume=args.resume,
+            judge_members=args.judge_members,
+            generation=args.generation,
+            chunk=args.chunk,
+            progress=bar,
+        )
     data = result.json
     best = data["best"]
     feasible = sum(t["feasible"] for t in data["trials"])
     print(f"{args.controller}: {len(data['trials'])} trials, {feasible} feasible")
     if best is not None:
-        print(f"best: trial {best['number']}, objective {fmt(best['objective'])}")
+        print(f"best: trial {best['number']}, objective {cell(best['objective'], VALUE_DIGITS)}")
         for key, value in best["params"].items():
-            print(f"  {key} = {fmt(value)}")
+            print(f"  {key} = {cell(value, VALUE_DIGITS)}")
     print(result.held_out_line)
     if json_path is not None:
         write_text(json_path, to_json(data))
@@ -184,8 +173,7 @@ def add_tune_parser(sub: Any) -> None:
         default=GENERATION,
         help=f"trials asked and run at once (default: {GENERATION}); never the workers'",
     )
-    p.add_argument("--workers", type=int, default=None, help="worker processes (default: cores)")
-    p.add_argument("--scheduler", help="a Dask scheduler, tcp://HOST:PORT (extra: cluster)")
+    add_engine_args(p)
     p.add_argument(
         "--chunk", type=int, default=CHUNK, help=f"members a unit of work (default: {CHUNK})"
     )

@@ -13,15 +13,11 @@ import sys
 from typing import Any
 
 from ..errors import InputError
-from .common import (
-    EXIT_FAILED,
-    EXIT_OK,
-    add_override_args,
-    check_outputs,
-    fmt,
-    scenario_overrides,
-    to_json,
-)
+from ..experiments.cells import VALUE_DIGITS, cell
+from .guard import EXIT_FAILED, EXIT_OK
+from .json_text import to_json
+from .outputs import check_outputs
+from .overrides import add_override_args, scenario_overrides
 
 
 def cmd_view(args: argparse.Namespace) -> int:
@@ -54,7 +50,7 @@ def cmd_view(args: argparse.Namespace) -> int:
     else:
         print(f"{scenario.name} / {name}: ran to t = {scenario.duration:g} s")
     for key in ("rms_position_error_m", "max_position_error_m", "diverged"):
-        print(f"  {key}  {fmt(run.metrics[key])}")
+        print(f"  {key}  {cell(run.metrics[key], VALUE_DIGITS)}")
     if run.diverged_reason:
         print(f"  diverged: {run.diverged_reason}")
     if rrd_path is not None:
