@@ -32,8 +32,8 @@ import numpy as np
 
 import wmr_mj
 import wmr_mj.envs
-from wmr_mj.control.observation import NAMES, SIZE
 from wmr_mj.control.policy import LinearPolicy, base_params_of
+from wmr_mj.control.policy_input import NAMES, SIZE
 
 UNSCALED = [NAMES.index("a_L"), NAMES.index("a_R")]
 """The previous action's terms keep their own scale: normalized by the small spread of the

@@ -11,9 +11,8 @@ import ast
 import re
 from pathlib import Path
 
-import wmr_mj
-
-ROOT = Path(wmr_mj.__file__).parent
+REPO = Path(__file__).resolve().parents[1]
+ROOT = REPO / "src" / "wmr_mj"  # the source tree, wherever the package is installed
 STEPPERS = {"mj_step", "mj_step1", "mj_step2", "rollout", "batch"}
 """MuJoCo's functions (and module) that advance a simulation."""
 
@@ -39,7 +38,6 @@ def test_one_module_steps_mujoco():
     assert set(uses) == {str(owner)}, uses
 
 
-REPO = ROOT.parents[1]
 PATH = re.compile(r"(?<![\w/.-])((?:[\w-]+/)+[\w-]+\.(?:py|toml|xml|json|md))\b")
 """A file path with at least one folder, as comments and docs cite them."""
 CHECKED = ("tests", "benchmarks", "scripts", "examples", "src")
