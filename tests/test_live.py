@@ -10,7 +10,7 @@ import pyarrow as pa
 import pytest
 from rerun.chunk import RrdReader
 
-from wmr_mj.observe import Schedule
+from wmr_mj.loop_observers import Schedule
 from wmr_mj.sim import CHANNELS, simulate
 from wmr_mj.viz import LiveObserver, LiveOptions, LiveSession, write_recording
 

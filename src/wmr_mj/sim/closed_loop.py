@@ -27,7 +27,7 @@ from .. import ops
 from ..control import registry
 from ..errors import InputError
 from ..kinematics import tracking_error
-from ..observe import Observer, Schedule
+from ..loop_observers import Observer, Schedule
 from ..reference import make_reference
 from ..scenario import Scenario
 from ..sensors import Sensors
@@ -351,7 +351,7 @@ class ClosedLoop:
         Args:
             progress: called now and then with the fraction done (0..1).
             observers: member -> hooks called every few periods with the plant and that
-                member's trace so far (see :mod:`wmr_mj.observe`); one that returns True
+                member's trace so far (see :mod:`wmr_mj.loop_observers`); one that returns True
                 ends its member there (not a divergence).
         """
         pairs = [(i, o) for i, obs in (observers or {}).items() for o in obs]

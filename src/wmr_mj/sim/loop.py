@@ -17,7 +17,7 @@ import numpy as np
 
 from .. import metrics as metrics_mod
 from ..control import registry
-from ..observe import Observer
+from ..loop_observers import Observer
 from ..scenario import Scenario
 from .closed_loop import ClosedLoop, periods
 from .plant import structure_key
@@ -40,7 +40,7 @@ def simulate(
             controller uses its own parameter table of the scenario.
         progress: called now and then with the fraction done (0..1).
         observers: hooks called every few control periods with the plant and the trace so
-            far (live streaming, camera frames, a viewer; see :mod:`wmr_mj.observe`).
+            far (live streaming, camera frames, a viewer; see :mod:`wmr_mj.loop_observers`).
 
     Returns:
         The :class:`Run`. A run that diverges (non-finite torque, a plant problem, position
@@ -74,7 +74,7 @@ def simulate_batch(
             None: each scenario's ``controller.kind``.
         progress: called now and then with the fraction done (0..1).
         observers: scenario index -> hooks that watch that member as it runs (see
-            :mod:`wmr_mj.observe`; a member of a batch hands them the batched plant).
+            :mod:`wmr_mj.loop_observers`; a member of a batch hands them the batched plant).
 
     Returns:
         One :class:`Run` a scenario, in the order given. A member's numbers do not depend on

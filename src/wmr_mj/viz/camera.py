@@ -1,6 +1,6 @@
 """Camera frames of a run: the MuJoCo scene rendered offscreen during the loop, encoded.
 
-:class:`CameraObserver` is a loop observer (:mod:`wmr_mj.observe`): every ``1 / fps`` s of
+:class:`CameraObserver` is a loop observer (:mod:`wmr_mj.loop_observers`): every ``1 / fps`` s of
 simulated time it renders the plant's own ``MjModel`` / ``MjData`` with
 :class:`mujoco.Renderer` (EGL headless, OSMesa where EGL is missing; set ``MUJOCO_GL``
 before mujoco is imported) and encodes the frame. With PyAV (the ``video`` extra) frames

@@ -3,7 +3,7 @@
 :class:`LiveOptions` are the examples' flags: ``spawn`` a native viewer, ``connect`` to a
 running viewer or gRPC server by URL, ``serve_web`` (host a gRPC server on 127.0.0.1 and the
 web viewer). :class:`LiveSession` is one open recording stream with those sinks.
-:class:`LiveObserver` is a loop observer (:mod:`wmr_mj.observe`) that sends the run in
+:class:`LiveObserver` is a loop observer (:mod:`wmr_mj.loop_observers`) that sends the run in
 blocks of ``block_s`` simulated seconds as columns (``send_columns``), never a log call per
 step, and at most every ``min_wall_s`` wall seconds: the static scene and the blueprint
 first, then each new block of the trace (the channels the panels show), the moving robot,

@@ -1,6 +1,6 @@
 """The closed loop in MuJoCo's own interactive viewer, at real time.
 
-:class:`ViewerObserver` is a loop observer (:mod:`wmr_mj.observe`): it opens
+:class:`ViewerObserver` is a loop observer (:mod:`wmr_mj.loop_observers`): it opens
 ``mujoco.viewer.launch_passive`` on the plant's model and data at the first call, draws the
 reference path into the viewer's user scene (the friction patches are geoms of the model),
 and every frame period (1/60 s of simulated time) syncs the viewer and sleeps so simulated
