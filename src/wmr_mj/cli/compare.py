@@ -50,7 +50,7 @@ def _controllers(args: argparse.Namespace, suite: Any) -> list[str]:
 def cmd_compare(args: argparse.Namespace) -> int:
     """``wmr-mj compare``: ensembles, tables, JSON, recordings, plot, and a suite's gate."""
     from ..experiments.comparison import run_ensembles
-    from ..experiments.family import load_family
+    from ..experiments.family import base_of, load_family
     from ..experiments.family import resolve as resolve_family
     from ..experiments.suites import load_suite, suites_file
     from ..scenario import load_scenario, resolve
@@ -74,7 +74,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
     if not refs and not family_refs:
         raise InputError("compare: expected at least one SCENARIO, --family FILE or --suite NAME")
     controllers = _controllers(args, suite)
-    bases = [load_family(f).base for f in family_refs]
+    bases = [base_of(f) for f in family_refs]
     overrides = {
         **(suite.overrides() if suite else {}),
         **scenario_overrides(args, refs + bases),
@@ -149,10 +149,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
             for (name, c), path in bags.items():
                 write_bag(path, runs[name][c][0].run)
             print(f"bags: {len(bags)} in {args.bag} (SCENARIO_CONTROLLER.mcap)", file=sys.stderr)
-        code = _outputs(suite, refs, runs, paths, camera, live, session, families)
-        if pays is not None:
-            pays.write(runs)
-        return code
+        return _outputs(suite, refs, runs, paths, camera, live, session, families, pays)
     finally:
         if session is not None:
             session.close()
@@ -167,6 +164,7 @@ def _outputs(
     live: Any,
     session: Any,
     families: Any = (),
+    pays: Any = None,
 ) -> int:
     """Tables, report, JSON, recordings, live streams, plot and the gate of finished runs.
 
@@ -190,6 +188,8 @@ def _outputs(
         write_text(report, markdown_report(results, title, failures) + families_markdown(families))
     if json_path is not None:
         write_text(json_path, to_json(results))
+    if pays is not None:
+        pays.write(results)
     nominal = [ms[0].run for per in runs.values() for ms in per.values()]
     footage = film(camera, nominal)
     if rrd is not None:

@@ -38,16 +38,13 @@ class Pays:
             self.paths.append(folder / f"{f.name}_pays.json")
             self.paths += plot_paths(folder, f.name, self.others, map_keys is not None)
 
-    def write(self, runs: Any) -> None:
-        """The binned effects (JSON) and their plots, per family."""
+    def write(self, results: Any) -> None:
+        """The binned effects (JSON) and their plots, per family, from the compare JSON."""
         from ..atomic import write_text
-        from ..experiments.comparison import member_metrics
         from ..experiments.pays import effects
         from ..experiments.pays_plots import along_plot, map_plot, plot_paths
         from ..experiments.report import MAIN_METRIC
-        from ..experiments.results import compare_results
 
-        results = compare_results(member_metrics(runs))
         for f in self.families:
             data = effects(results[f.name], self.baseline, MAIN_METRIC, self.map_keys)
             write_text(self.folder / f"{f.name}_pays.json", to_json(data))
@@ -83,14 +80,12 @@ def pays_request(args: argparse.Namespace, families: list[Any], controllers: lis
         if len(keys) != 2 or not all(keys) or keys[0] == keys[1]:
             raise InputError(f"--map {args.map!r}: expected two drawn keys KEY1,KEY2")
         for f in families:
-            drawn = set(f.ranges()) | set(dict(f.vary))
-            if f.patches is not None:
-                drawn |= {"patches.count", "patches.mu_min", "patches.radius_max"}
+            drawn = f.drawn_keys()
             for k in keys:
                 if k not in drawn:
                     raise InputError(
                         f"--map {k}: not a key family {f.name} draws (expected one of: "
-                        f"{', '.join(sorted(drawn - {'patches'}))})"
+                        f"{', '.join(drawn)})"
                     )
         map_keys = (keys[0], keys[1])
     folder = check_folder("--plots", args.plots)

@@ -39,10 +39,10 @@ def cmd_run(args: argparse.Namespace) -> int:
     if args.member < 0:
         raise InputError(f"--member: expected an integer >= 0, got {args.member}")
     if args.family is not None:
-        from ..experiments.family import load_family
+        from ..experiments.family import base_of, load_family
         from ..experiments.family import resolve as resolve_family
 
-        base = load_family(args.family).base
+        base = base_of(args.family)
         family = load_family(args.family, scenario_overrides(args, [base]))
         scenario = family.draw(args.member).scenario
         inputs = [resolve_family(args.family)[0], resolve(base)[0]]

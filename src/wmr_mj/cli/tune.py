@@ -47,7 +47,7 @@ def cmd_tune(args: argparse.Namespace) -> int:
     from .. import __version__
     from ..atomic import write_text
     from ..experiments import tune_report
-    from ..experiments.family import load_family
+    from ..experiments.family import base_of
     from ..experiments.family import resolve as resolve_family
     from ..experiments.tune import tune
     from ..scenario import resolve
@@ -56,7 +56,7 @@ def cmd_tune(args: argparse.Namespace) -> int:
     families = list(args.family or ())
     if not refs and not families:
         raise InputError("tune: expected at least one SCENARIO or --family FILE")
-    bases = [load_family(f).base for f in families]
+    bases = [base_of(f) for f in families]
     overrides = scenario_overrides(args, refs + bases)
     plots: list[Path] = []
     if args.plots is not None:

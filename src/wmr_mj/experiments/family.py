@@ -61,6 +61,8 @@ PATCH_DEFAULTS: dict[str, Any] = {
     "label": "wet",
 }
 """What a ``[patches]`` table leaves out: one wet circle of 0.5 m anywhere along the path."""
+PATCH_VALUES = ("patches.count", "patches.mu_min", "patches.radius_max")
+"""What a draw records of its generated patches (the slipperiest one's mu, the largest radius)."""
 
 
 @dataclass(frozen=True)
@@ -149,6 +151,10 @@ class Family:
     source: str
     overrides: Mapping[str, Any] = field(default_factory=dict)
 
+    def drawn_keys(self) -> list[str]:
+        """The keys of every draw's :attr:`Draw.values`, in order."""
+        return [k for k, _ in self.vary] + (list(PATCH_VALUES) if self.patches else [])
+
     def ranges(self) -> dict[str, str]:
         """Every varied dimension -> its distribution's text, for reports."""
         out = {k: d.describe() for k, d in self.vary}
@@ -180,7 +186,7 @@ class Family:
                 scenario = load_scenario(self.base, fixed)
                 if self.patches is not None:
                     patches = self.patches.generate(scenario, rng)
-                    scenario = load_scenario(self.base, {**fixed, "terrain.patches": patches})
+                    scenario = scenario.with_overrides({"terrain.patches": patches})
                     values.update(_patch_summary(patches))
                 return Draw(k, member(scenario, k), values, attempt)
             except InputError as exc:
@@ -202,11 +208,8 @@ class Family:
 def _patch_summary(patches: list[dict[str, Any]]) -> dict[str, Any]:
     mus = [p["mu"] for p in patches]
     radii = [p["radius"] for p in patches]
-    return {
-        "patches.count": len(patches),
-        "patches.mu_min": min(mus) if mus else math.nan,
-        "patches.radius_max": max(radii) if radii else math.nan,
-    }
+    summary = (len(patches), min(mus) if mus else math.nan, max(radii) if radii else math.nan)
+    return dict(zip(PATCH_VALUES, summary, strict=True))
 
 
 # --------------------------------------------------------------------------- files
@@ -215,6 +218,22 @@ def _patch_summary(patches: list[dict[str, Any]]) -> dict[str, Any]:
 def resolve(path_or_name: str | Path) -> tuple[Path, str]:
     """Map a path or a bundled family's name to ``(file, source label)``."""
     return resolve_file(path_or_name, bundled_dir(), "family")
+
+
+def base_of(path_or_name: str | Path) -> str:
+    """The base scenario a family file names, resolved as :class:`Family` has it.
+
+    Read without drawing: the scenario ``--params`` and ``--set`` are checked on before the
+    family is loaded.
+
+    Raises:
+        InputError: the file is missing, not TOML, or its ``base`` is not a name or path.
+    """
+    path, label = resolve(path_or_name)
+    raw = read_toml(path, label)
+    if "base" not in raw:
+        raise InputError(f"{label}: base: missing; expected the scenario the family varies")
+    return _base_ref(raw["base"], path, label)
 
 
 def _base_ref(base: Any, file: Path, label: str) -> str:

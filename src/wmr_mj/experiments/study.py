@@ -173,6 +173,7 @@ def summarize(metrics: Sequence[Mapping[str, Any]], objective: str, stat: str) -
         return float("nan"), bad
     if stat == "max":
         return float(finite[0]), bad
+    # - 1e-9: 0.2 x 10 is 2.0000000000000004 in floats, and the worst 2 of 10 are meant
     tail = max(1, math.ceil(float(stat.partition(":")[2]) * finite.size - 1e-9))
     return float(np.mean(finite[:tail])), bad
 

@@ -14,7 +14,7 @@ from typing import Any
 
 from ..scenario import Scenario, load_scenario
 from .ensemble import ensemble, member
-from .family import Family, load_family
+from .family import Family, base_of, load_family
 
 TUNING_OFFSET = 1_000_000
 """Index of a target's first tuning member or draw (above any judging ensemble's members)."""
@@ -38,9 +38,9 @@ class Target:
             return load_family(self.ref, overrides)
         return load_scenario(self.ref, overrides)
 
-    def base_ref(self, overrides: Mapping[str, Any]) -> str:
+    def base_ref(self) -> str:
         """The scenario whose keys ``overrides`` and a search space's values set."""
-        return load_family(self.ref, overrides).base if self.family else self.ref
+        return base_of(self.ref) if self.family else self.ref
 
 
 def nominal(loaded: Scenario | Family) -> Scenario:

@@ -172,7 +172,7 @@ def tune(
             raise InputError(
                 f"{targets[i].ref}: name {name!r} is also the name of another SCENARIO"
             )
-    check_space(dims, [t.base_ref(overrides) for t in targets], overrides)
+    check_space(dims, [t.base_ref() for t in targets], overrides)
     if resume and storage is None:
         raise InputError("--resume: needs --storage (or an output beside which the study lives)")
     engine = engine or LocalEngine()
@@ -276,6 +276,7 @@ def tune(
     return _finish(
         st,
         targets,
+        loaded_targets,
         base,
         dims,
         controller,
@@ -321,6 +322,7 @@ def _check_args(
 def _finish(
     study: Any,
     targets: Sequence[Target],
+    loaded: Sequence[Any],
     base: Sequence[Scenario],
     dims: Sequence[Dimension],
     controller: str,
@@ -360,8 +362,7 @@ def _finish(
         # The loaded parameters as the best trial: the tuned runs would be the default runs.
         same = best["params"] == loaded_point(base, dims)
         tuned = [] if same else [t.load({**overrides, **best["params"]}) for t in targets]
-        judged = [t.load(overrides) for t in targets]
-        groups = [judging_set(x, judge_members) for x in [*tuned, *judged]]
+        groups = [judging_set(x, judge_members) for x in [*tuned, *loaded]]
         runs = _run([m for g in groups for m in g], controller, engine, chunk, tick)
         n, k = judge_members, len(tuned)
         metrics = {}
